@@ -5,7 +5,8 @@
 //! `cargo run --release --example ranging_accuracy` (deterministic: fixed seeds).
 //! It asserts its own headline goals and exits non-zero when one is missed.
 //! `RANGING_ONLY=<substring>` runs only the matching rows;
-//! `RANGING_DEBUG=1` prints every fix more than 10 cm off and every invented one.
+//! `RANGING_DEBUG=1` prints every fix more than 10 cm off, every missed
+//! channel-ping and every invented fix.
 
 // Per-channel loops index several parallel arrays: explicit indices read best.
 #![allow(clippy::needless_range_loop)]
@@ -200,7 +201,12 @@ impl Stats {
                         }
                         self.errors.push(e.abs());
                     }
-                    (Some(_), None) => self.expected += 1,
+                    (Some(tr), None) => {
+                        if std::env::var_os("RANGING_DEBUG").is_some() {
+                            eprintln!("ping {} ch {ch}: MISSED, truth {tr:.3}", r.ping);
+                        }
+                        self.expected += 1
+                    }
                     (None, Some(a)) => {
                         if std::env::var_os("RANGING_DEBUG").is_some() {
                             eprintln!("ping {} ch {ch}: INVENTED {:?}", r.ping, a);

@@ -77,6 +77,19 @@ pub struct DetectionConfig {
     /// the channel's last `Good` range (≤ 5 pings back) is decided again in
     /// that band or reported missing, m; 0 disables.
     pub max_jump_m: f64,
+    /// Combine the three channels when one misses a ping: inside the band
+    /// the detected channels allow, or, when none detected it, around the
+    /// first crossing of the channels' summed coarse power, each missing
+    /// channel is decided again at `confirm_threshold_db`.
+    pub combine_channels: bool,
+    /// Threshold of the combined statistic (the sum over channels of each
+    /// channel's coarse power over its noise mean, each maximised over the
+    /// inter-channel lags the array allows), dB over one channel's noise mean.
+    pub combined_threshold_db: f32,
+    /// Candidate threshold of a channel decided again inside a band the
+    /// other channels point to, dB (lower than `threshold_db`: the band is a
+    /// few coarse lags wide, not the whole window).
+    pub confirm_threshold_db: f32,
 }
 
 impl Default for DetectionConfig {
@@ -100,6 +113,9 @@ impl Default for DetectionConfig {
             array_side_m: crate::geometry::PAPER_SIDE_M,
             consistency_tolerance_m: 0.15,
             max_jump_m: 5.0,
+            combine_channels: true,
+            combined_threshold_db: 15.0,
+            confirm_threshold_db: 7.0,
         }
     }
 }
@@ -155,6 +171,14 @@ impl DetectionConfig {
         let ot = self.onset_threshold_db as f64;
         if !(ot.is_finite() && (3.0..=60.0).contains(&ot)) {
             return bad("onset_threshold_db", ot);
+        }
+        for (field, v) in [
+            ("combined_threshold_db", self.combined_threshold_db as f64),
+            ("confirm_threshold_db", self.confirm_threshold_db as f64),
+        ] {
+            if !(v.is_finite() && (0.0..=60.0).contains(&v)) {
+                return bad(field, v);
+            }
         }
         let o = self.outlier_sigmas as f64;
         if !(o.is_finite() && o >= 2.0) {

@@ -10,10 +10,11 @@
 //! how the stream is chunked.
 
 use super::coarse::Coarse;
+use super::combine::Combiner;
 use super::config::RangingConfig;
-use super::consistency;
 use super::decide::{Decider, View, Window};
 use super::error::RangingError;
+use super::joint::{decide_ping, Memory};
 use super::record::{PingRecord, CHANNELS};
 
 /// Frames ingested per inner step.
@@ -53,7 +54,17 @@ struct Channel {
     raw_base: i64,
     coarse: Vec<f32>,
     coarse_base: i64,
-    prev_arrival_s: Option<f64>,
+}
+
+impl Channel {
+    fn view(&self) -> View<'_> {
+        View {
+            raw: &self.raw,
+            raw_base: self.raw_base,
+            coarse: &self.coarse,
+            coarse_base: self.coarse_base,
+        }
+    }
 }
 
 /// The streaming ranging core (see the module docs of [`crate::ranging`]).
@@ -62,6 +73,7 @@ pub struct RangingCore {
     config: RangingConfig,
     coarse: Coarse,
     decider: Decider,
+    combiner: Combiner,
     chans: [Channel; CHANNELS],
     frames: u64,
     first_ping: u64,
@@ -74,7 +86,7 @@ pub struct RangingCore {
     carry: [f32; CHANNELS],
     carry_len: usize,
     max_chunk: usize,
-    last_good: [Option<(u64, f64)>; CHANNELS],
+    memory: Memory,
 }
 
 pub(crate) fn window_for(config: &RangingConfig, ping: u64) -> Window {
@@ -119,6 +131,7 @@ impl RangingCore {
             config.detection.detector,
         );
         let decider = Decider::new(&config, &coarse);
+        let combiner = Combiner::new(&config, &decider);
         let step = coarse.step() as i64;
         let span = coarse.span() as i64;
         let wspan = (config.window_len_s * config.sample_rate_hz).ceil() as i64 + 2;
@@ -133,7 +146,6 @@ impl RangingCore {
             raw_base: 0,
             coarse: Vec::with_capacity(cap_coarse),
             coarse_base: 0,
-            prev_arrival_s: None,
         };
         let max_chunk = BLOCK / step as usize + 2;
         let scratch = coarse.scratch_len(max_chunk);
@@ -144,6 +156,7 @@ impl RangingCore {
             config,
             coarse,
             decider,
+            combiner,
             chans: [chan(), chan(), chan()],
             frames: 0,
             pad,
@@ -154,7 +167,7 @@ impl RangingCore {
             carry: [0.0; CHANNELS],
             carry_len: 0,
             max_chunk,
-            last_good: [None; CHANNELS],
+            memory: Memory::default(),
         };
         core.reset();
         Ok(core)
@@ -179,12 +192,11 @@ impl RangingCore {
             ch.raw_base = -self.pad;
             ch.coarse.clear();
             ch.coarse_base = ch.raw_base.div_euclid(step);
-            ch.prev_arrival_s = None;
         }
         self.frames = 0;
         self.window = window_for(&self.config, self.first_ping);
         self.carry_len = 0;
-        self.last_good = [None; CHANNELS];
+        self.memory = Memory::default();
     }
 
     /// Planar f32 (full scale ±1.0). The slices must have equal lengths.
@@ -362,37 +374,15 @@ impl RangingCore {
     /// Decides the pending window on all channels and emits its record.
     fn finish_window(&mut self, sink: &mut impl FnMut(&PingRecord)) {
         let w = self.window;
-        let mut rec = PingRecord {
-            ping: w.ping,
-            emission_s: w.emission_s,
-            channels: [None; CHANNELS],
-        };
-        for (ch, chan) in self.chans.iter().enumerate() {
-            let view = View {
-                raw: &chan.raw,
-                raw_base: chan.raw_base,
-                coarse: &chan.coarse,
-                coarse_base: chan.coarse_base,
-            };
-            rec.channels[ch] = self.decider.decide(&view, &w, chan.prev_arrival_s, None);
-        }
-        let (chans, decider, config) = (&self.chans, &mut self.decider, &self.config);
-        let mut redo = |ch: usize, lo: f64, hi: f64| {
-            let chan = &chans[ch];
-            let view = View {
-                raw: &chan.raw,
-                raw_base: chan.raw_base,
-                coarse: &chan.coarse,
-                coarse_base: chan.coarse_base,
-            };
-            decider.decide(&view, &w, chan.prev_arrival_s, Some((lo, hi)))
-        };
-        consistency::enforce(&mut rec, config, &mut redo);
-        consistency::gate(&mut rec, &self.last_good, config, &mut redo);
-        consistency::remember(&rec, &mut self.last_good);
-        for (ch, chan) in self.chans.iter_mut().enumerate() {
-            chan.prev_arrival_s = rec.channels[ch].map(|a| a.arrival_s);
-        }
+        let views = [0, 1, 2].map(|ch| self.chans[ch].view());
+        let rec = decide_ping(
+            &mut self.decider,
+            &mut self.combiner,
+            &views,
+            &w,
+            &mut self.memory,
+            &self.config,
+        );
         sink(&rec);
         self.window = window_for(&self.config, w.ping + 1);
     }

@@ -90,6 +90,16 @@ pub(crate) struct Window {
     pub n1: i64,
 }
 
+/// The band a second pass is restricted to: arrivals in `[lo_s, hi_s)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Band {
+    pub lo_s: f64,
+    pub hi_s: f64,
+    /// Pointed to by the other channels (or their combined statistic): the
+    /// lower `confirm_threshold_db` applies.
+    pub confirm: bool,
+}
+
 /// A read-only view of a channel: raw samples and coarse outputs, each with
 /// the absolute index of its first element.
 pub(crate) struct View<'a> {
@@ -110,7 +120,7 @@ impl View<'_> {
         }
     }
     #[inline]
-    fn coarse_at(&self, q: i64) -> f32 {
+    pub(crate) fn coarse_at(&self, q: i64) -> f32 {
         let i = q - self.coarse_base;
         if i >= 0 && (i as usize) < self.coarse.len() {
             self.coarse[i as usize]
@@ -135,6 +145,11 @@ pub(crate) struct Decider {
     /// `BURST_S` in samples, 2 ..= `BURST_RING`.
     burst_len: usize,
     thr_ratio: f64,
+    /// Candidate threshold inside a band the other channels point to.
+    confirm_ratio: f64,
+    /// The threshold ratio of the decision in progress (`thr_ratio` or
+    /// `confirm_ratio`).
+    active_ratio: f64,
     tol: f64,
     max_candidates: usize,
     clip: f32,
@@ -217,6 +232,8 @@ impl Decider {
             max_delta,
             burst_len: ((BURST_S * fs).ceil() as usize).clamp(2, BURST_RING),
             thr_ratio: 10f64.powf(d.threshold_db as f64 / 10.0),
+            confirm_ratio: 10f64.powf(d.confirm_threshold_db as f64 / 10.0),
+            active_ratio: 10f64.powf(d.threshold_db as f64 / 10.0),
             tol: d.shape_tolerance as f64,
             max_candidates: d.max_candidates,
             clip: d.clip_level,
@@ -258,8 +275,18 @@ impl Decider {
         )
     }
 
+    /// Decimation of the coarse outputs, samples per coarse lag.
+    pub fn step(&self) -> i64 {
+        self.step
+    }
+
+    /// Pulse length, whole samples.
+    pub fn pulse_samples(&self) -> i64 {
+        self.ds
+    }
+
     /// The window's robust coarse noise mean.
-    fn coarse_noise(&mut self, v: &View, qa: i64, qb: i64) -> f64 {
+    pub fn coarse_noise(&mut self, v: &View, qa: i64, qb: i64) -> f64 {
         let n = (qb - qa).max(0);
         let stride = (n as usize).div_ceil(NOISE_SUBSAMPLE).max(1) as i64;
         self.med.clear();
@@ -513,26 +540,59 @@ impl Decider {
     /// Strong enough to be a detection on its own?
     fn strong_enough(&self, amp: f64, sigma2: f64) -> bool {
         let snr = amp * amp / (2.0 * sigma2);
-        snr * self.model.len_samples / 2.0 >= 0.5 * self.thr_ratio
+        snr * self.model.len_samples / 2.0 >= 0.5 * self.active_ratio
     }
 
     /// Decides the arrival of one channel in one window.
     ///
-    /// `restrict`, when given, keeps only arrivals in `[lo, hi)` s (the
-    /// second pass of the cross-channel consistency check in the core).
+    /// `restrict`, when given, keeps only arrivals inside its band (the
+    /// second passes of the cross-channel checks); a `confirm` band also
+    /// lowers the candidate threshold to `confirm_threshold_db` and flags
+    /// what it finds `Marginal`.
     pub fn decide(
         &mut self,
         v: &View,
         w: &Window,
         prev_arrival_s: Option<f64>,
+        restrict: Option<Band>,
+    ) -> Option<ChannelArrival> {
+        let confirm = restrict.is_some_and(|b| b.confirm);
+        let mut found = self.decide_inner(
+            v,
+            w,
+            prev_arrival_s,
+            restrict.map(|b| (b.lo_s, b.hi_s)),
+            confirm,
+        );
+        if confirm {
+            if let Some(a) = found.as_mut() {
+                if a.quality == ArrivalQuality::Good {
+                    a.quality = ArrivalQuality::Marginal;
+                }
+            }
+        }
+        found
+    }
+
+    fn decide_inner(
+        &mut self,
+        v: &View,
+        w: &Window,
+        prev_arrival_s: Option<f64>,
         restrict: Option<(f64, f64)>,
+        confirm: bool,
     ) -> Option<ChannelArrival> {
         let (qa, qb) = self.lag_range(w);
         if qb <= qa {
             return None;
         }
+        self.active_ratio = if confirm {
+            self.confirm_ratio
+        } else {
+            self.thr_ratio
+        };
         let noise = self.coarse_noise(v, qa, qb);
-        let thr = noise * self.thr_ratio;
+        let thr = noise * self.active_ratio;
         // The raw-sample noise is only needed once a candidate exists.
         let mut sigma2 = f64::NAN;
         let fs = self.model.fs;
@@ -589,7 +649,8 @@ impl Decider {
                 return None;
             }
             let a_coarse = (p / self.unit_coarse).sqrt();
-            if let Some(acc) = self.evaluate(v, cq, sigma2, a_coarse) {
+            let top = self.lobe_top(v, q, p32) * self.step;
+            if let Some(acc) = self.evaluate(v, cq, top, sigma2, a_coarse) {
                 let arrival_s = acc.tau / fs;
                 if arrival_s >= earliest_s && arrival_s < end_s {
                     // A direct path nearly cancelled by its surface echo
@@ -625,6 +686,32 @@ impl Decider {
             }
         }
         None
+    }
+
+    /// The coarse lag where the lobe of the local maximum at `q` (power `p`)
+    /// peaks: a weak pulse's broad matched-filter top breaks into several
+    /// local maxima, the first of them well below the top and off the
+    /// pulse's start by up to half its length. If within half a pulse after
+    /// `q` the coarse power, never falling below `p/2`, reaches `2p`, that
+    /// highest lag is returned; otherwise `q`. (An echo more than half a
+    /// pulse later, or after a dip, keeps its own candidate.)
+    fn lobe_top(&self, v: &View, q: i64, p: f32) -> i64 {
+        let reach = (self.ds / 2 / self.step).max(1);
+        let mut best = (q, p);
+        for j in q + 1..=q + reach {
+            let x = v.coarse_at(j);
+            if x.is_nan() || x < 0.5 * p {
+                break;
+            }
+            if x > best.1 {
+                best = (j, x);
+            }
+        }
+        if best.1 >= 1.5 * p {
+            best.0
+        } else {
+            q
+        }
     }
 
     /// Onsets of carrier energy in the `lookback` before an accepted arrival
@@ -791,7 +878,17 @@ impl Decider {
     /// `a_coarse` is the amplitude the coarse detection implies: a fit that
     /// explains much less than that (a click whose samples were masked, a
     /// burst the model fits poorly) is not this candidate's pulse.
-    fn evaluate(&mut self, v: &View, cq: i64, sigma2: f64, a_coarse: f64) -> Option<Accepted> {
+    ///
+    /// `top` (≥ `cq`) is the top of the candidate's matched-filter lobe
+    /// (see [`Decider::lobe_top`]): the single-path lag is searched up to it.
+    fn evaluate(
+        &mut self,
+        v: &View,
+        cq: i64,
+        top: i64,
+        sigma2: f64,
+        a_coarse: f64,
+    ) -> Option<Accepted> {
         let s = self.step;
         let sigma = sigma2.sqrt();
         // One region covers every fit below.
@@ -804,7 +901,7 @@ impl Decider {
         let impulses = self.mask_impulses(core_a, core_b, sigma);
 
         // 1. Single path.
-        let ti = self.best_integer_lag(base, cq - 2 * s, cq + 2 * s);
+        let ti = self.best_integer_lag(base, cq - 2 * s, top.max(cq) + 2 * s);
         if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0) {
             // (Clipping caps the coarse peak and the fitted energy alike.)
             if clipped_any || self.effective_amp(&acc.fit) >= 0.5 * a_coarse {

@@ -16,6 +16,7 @@
 //! [`naive`] the slow oracle the streaming core is tested against.
 
 mod coarse;
+mod combine;
 pub mod config;
 pub mod consistency;
 mod core;
@@ -23,6 +24,7 @@ pub mod crb;
 mod decide;
 pub mod error;
 mod fit;
+mod joint;
 pub mod naive;
 pub mod record;
 

@@ -7,11 +7,12 @@
 //! correlators, window cutting. Tests assert both give the same records.
 
 use super::coarse::Coarse;
+use super::combine::Combiner;
 use super::config::RangingConfig;
-use super::consistency;
 use super::core::{first_ping, sanitize, window_for};
 use super::decide::{Decider, View};
 use super::error::RangingError;
+use super::joint::{decide_ping, Memory};
 use super::record::{PingRecord, CHANNELS};
 
 /// All complete pings of a planar capture, computed the slow way.
@@ -39,8 +40,8 @@ pub fn process(
         .iter()
         .map(|c| c.iter().map(|&x| sanitize(x)).collect())
         .collect();
-    let mut prev: [Option<f64>; CHANNELS] = [None; CHANNELS];
-    let mut last_good: [Option<(u64, f64)>; CHANNELS] = [None; CHANNELS];
+    let mut combiner = Combiner::new(config, &decider);
+    let mut memory = Memory::default();
     let mut out = Vec::new();
     let mut k = first_ping(config);
     loop {
@@ -49,50 +50,29 @@ pub fn process(
             break;
         }
         let (qa, qb) = decider.lag_range(&w);
-        let mut rec = PingRecord {
-            ping: k,
-            emission_s: w.emission_s,
-            channels: [None; CHANNELS],
+        let q0 = qa - 2;
+        let coarse_vals: Vec<Vec<f32>> = raws
+            .iter()
+            .map(|raw| {
+                (q0..qb + 2)
+                    .map(|q| {
+                        if q * step + coarse.span() as i64 <= n as i64 {
+                            coarse.naive(raw, 0, q) as f32
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let view = |ch: usize| View {
+            raw: &raws[ch],
+            raw_base: 0,
+            coarse: &coarse_vals[ch],
+            coarse_base: q0,
         };
-        let mut views: Vec<(&[f32], Vec<f32>)> = Vec::with_capacity(CHANNELS);
-        for ch in 0..CHANNELS {
-            let q0 = qa - 2;
-            let q1 = qb + 2;
-            let coarse_vals: Vec<f32> = (q0..q1)
-                .map(|q| {
-                    // An output exists once all its samples have arrived.
-                    if q * step + coarse.span() as i64 <= n as i64 {
-                        coarse.naive(&raws[ch], 0, q) as f32
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            let view = View {
-                raw: &raws[ch],
-                raw_base: 0,
-                coarse: &coarse_vals,
-                coarse_base: q0,
-            };
-            rec.channels[ch] = decider.decide(&view, &w, prev[ch], None);
-            views.push((raws[ch].as_slice(), coarse_vals));
-        }
-        // The same cross-channel consistency pass as the core.
-        let mut redo = |ch: usize, lo: f64, hi: f64| {
-            let view = View {
-                raw: views[ch].0,
-                raw_base: 0,
-                coarse: &views[ch].1,
-                coarse_base: qa - 2,
-            };
-            decider.decide(&view, &w, prev[ch], Some((lo, hi)))
-        };
-        consistency::enforce(&mut rec, config, &mut redo);
-        consistency::gate(&mut rec, &last_good, config, &mut redo);
-        consistency::remember(&rec, &mut last_good);
-        for (p, a) in prev.iter_mut().zip(rec.channels) {
-            *p = a.map(|a| a.arrival_s);
-        }
+        let views = [view(0), view(1), view(2)];
+        let rec = decide_ping(&mut decider, &mut combiner, &views, &w, &mut memory, config);
         out.push(rec);
         k += 1;
     }
