@@ -497,7 +497,8 @@ fn stress_section() {
     println!(
         "White noise, 1 ms tone with 100 µs raised-cosine ramps (and 2 ms where marked), 40 kHz,"
     );
-    println!("{pings_per_row} pings × 3 channels per row, random range 3–290 m, phase and sub-sample offset.");
+    println!("{pings_per_row} pings × 3 channels per row, random range 3–290 m, phase and sub-sample offset;");
+    println!("a new geometry every ping, so the continuity gate is off in these rows.");
     println!("SNR = A²/2 over the white-noise variance per sample. >0.5m = fixes more than 0.5 m off;\ninvent = fixes where no pulse was sent.\n");
     header();
     for (wf, label) in [(ramped, "1 ms"), (long, "2 ms")] {
@@ -523,12 +524,8 @@ fn stress_section() {
                 int16: false,
             };
             let x = render(&sc, &pings, (snr_db * 10.0 + 1000.0) as u64);
-            let cfg = RangingConfig {
-                waveform: wf,
-                ..RangingConfig::default()
-            };
             let mut st = Stats::default();
-            st.add(&run(cfg, &x, false), &truth);
+            st.add(&run(stress_config(wf), &x, false), &truth);
             let bound = crb::range_std_m(&wf, FS, snr_db, C);
             st.row(&format!("stress {label} white {snr_db:+.0} dB"), bound);
             if snr_db >= 0.0 && label == "1 ms" && st.rmse() > 1.5 * bound {
@@ -603,6 +600,19 @@ fn geometric_paths(
     (paths, truth)
 }
 
+/// The stress generator draws a new geometry for every ping (the vehicle
+/// "jumps" by up to 280 m between pings), which the core's continuity gate
+/// (`max_jump_m`) exists to reject: these rows run with the gate off, so
+/// they measure the per-ping detector alone.
+fn stress_config(wf: Waveform) -> RangingConfig {
+    let mut cfg = RangingConfig {
+        waveform: wf,
+        ..RangingConfig::default()
+    };
+    cfg.detection.max_jump_m = 0.0;
+    cfg
+}
+
 fn scenario_row(
     name: &str,
     sc: &Scenario,
@@ -617,12 +627,8 @@ fn scenario_row(
         }
     }
     let x = render(sc, pings, seed);
-    let cfg = RangingConfig {
-        waveform: sc.wf,
-        ..RangingConfig::default()
-    };
     let mut st = Stats::default();
-    st.add(&run(cfg, &x, sc.int16), truth);
+    st.add(&run(stress_config(sc.wf), &x, sc.int16), truth);
     st.row(name, crb_m);
     st
 }

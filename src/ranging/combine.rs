@@ -8,7 +8,8 @@
 //!
 //! - **Some channels detected it:** each missing channel is decided again,
 //!   at `confirm_threshold_db`, inside the band the detected ones allow
-//!   (within `side + tolerance` of each of them).
+//!   (`consistency::band_s`: within `side + tolerance` plus each one's
+//!   SNR-dependent timing slack).
 //! - **None did:** the combined statistic
 //!   `S[q] = Σ_ch max_{|d| ≤ D} P_ch[q + d] / N_ch`, with `P_ch` the coarse
 //!   power, `N_ch` its robust noise mean and `D` the largest inter-channel
@@ -26,7 +27,7 @@
 use super::config::RangingConfig;
 use super::consistency;
 use super::decide::{Band, Decider, View, Window};
-use super::record::{PingRecord, CHANNELS};
+use super::record::{ArrivalQuality, PingRecord, CHANNELS};
 
 /// The combined statistic's scratch and constants (sized once).
 #[derive(Debug)]
@@ -39,8 +40,6 @@ pub(crate) struct Combiner {
     margin: i64,
     /// Threshold of `S`, in units of one channel's noise mean.
     ratio: f32,
-    /// Half-width of the inter-channel band, s.
-    span_s: f64,
     max_crossings: usize,
     enabled: bool,
 }
@@ -60,7 +59,6 @@ impl Combiner {
             // length; at least 3 steps.
             margin: (decider.pulse_samples() / (4 * step)).max(3),
             ratio: 10f32.powf(d.combined_threshold_db / 10.0),
-            span_s,
             max_crossings: d.max_candidates,
             enabled: d.combine_channels,
         }
@@ -132,14 +130,10 @@ impl Combiner {
             decider.decide(&views[ch], w, prev[ch], Some(band))
         };
         if detected > 0 {
-            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            for a in rec.channels.iter().flatten() {
-                lo = lo.min(a.arrival_s);
-                hi = hi.max(a.arrival_s);
-            }
+            let (lo_s, hi_s) = consistency::band_s(rec, (1 << CHANNELS) - 1, config);
             let band = Band {
-                lo_s: hi - self.span_s,
-                hi_s: lo + self.span_s,
+                lo_s,
+                hi_s,
                 confirm: true,
             };
             for ch in 0..CHANNELS {
@@ -147,7 +141,18 @@ impl Combiner {
                     rec.channels[ch] = confirm(decider, ch, band);
                 }
             }
-            return;
+            // A lone doubtful arrival no other channel confirms may be a
+            // click or a noise peak ahead of a ping the channels missed:
+            // the combined scan decides, the lone arrival stays otherwise.
+            let lone = rec.detected_count() == 1
+                && rec
+                    .channels
+                    .iter()
+                    .flatten()
+                    .all(|a| a.quality == ArrivalQuality::Marginal);
+            if !lone {
+                return;
+            }
         }
         let qa = self.fill(decider, views, w);
         let step = decider.step();

@@ -39,6 +39,12 @@ pub struct DetectionConfig {
     /// Try a two-path (direct + overlapping echo) fit when the single-path
     /// fit fails the shape check.
     pub two_path: bool,
+    /// Least SNR of an accepted two-path fit (the direct path's pulse power
+    /// over the noise variance per sample), dB. Weaker,
+    /// a short spurious burst fits the two-path model (a direct path and a
+    /// near-cancelling echo one burst-length later) about as well as a true
+    /// overlap does.
+    pub two_path_min_snr_db: f32,
     /// Longest echo delay the two-path fit considers, as a fraction of the
     /// pulse length (below 1: a longer burst is not explained as two pulses).
     pub max_echo_delay_fraction: f64,
@@ -101,6 +107,7 @@ impl Default for DetectionConfig {
             lead_guard_s: 200e-6,
             trail_guard_s: 300e-6,
             two_path: true,
+            two_path_min_snr_db: 10.0,
             max_echo_delay_fraction: 0.8,
             leading_fit_s: 200e-6,
             echo_guard_s: 10e-3,
@@ -174,6 +181,7 @@ impl DetectionConfig {
         }
         for (field, v) in [
             ("combined_threshold_db", self.combined_threshold_db as f64),
+            ("two_path_min_snr_db", self.two_path_min_snr_db as f64),
             ("confirm_threshold_db", self.confirm_threshold_db as f64),
         ] {
             if !(v.is_finite() && (0.0..=60.0).contains(&v)) {

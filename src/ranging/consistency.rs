@@ -37,9 +37,8 @@ pub(crate) fn enforce(
     config: &RangingConfig,
     redo: &mut impl FnMut(usize, f64, f64) -> Option<ChannelArrival>,
 ) {
-    let c = config.sound_speed.m_per_s();
-    let span_m = config.detection.array_side_m + config.detection.consistency_tolerance_m;
-    let span_s = span_m / c;
+    let base_m = config.detection.array_side_m + config.detection.consistency_tolerance_m;
+    let slack = |a: &ChannelArrival| slack_m(config, a.snr_db);
     let mut best: Option<(u32, u32, f32, u8)> = None;
     for mask in 1u8..(1 << CHANNELS) {
         // No allocation: at most three members.
@@ -59,10 +58,13 @@ pub(crate) fn enforce(
             continue;
         }
         let members = &members[..n];
-        let range = |a: &Option<ChannelArrival>| a.map_or(f64::NAN, |a| a.range_m);
-        let lo = members.iter().map(range).fold(f64::INFINITY, f64::min);
-        let hi = members.iter().map(range).fold(f64::NEG_INFINITY, f64::max);
-        if hi - lo > span_m {
+        let consistent = members.iter().flatten().all(|a| {
+            members
+                .iter()
+                .flatten()
+                .all(|b| (a.range_m - b.range_m).abs() <= base_m + slack(a) + slack(b))
+        });
+        if !consistent {
             continue;
         }
         let key = (
@@ -85,16 +87,7 @@ pub(crate) fn enforce(
     if size < 1 || rec.detected_count() == size as usize {
         return;
     }
-    let band = |mask: u8, rec: &PingRecord| {
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for ch in (0..CHANNELS).filter(|&ch| mask & (1 << ch) != 0) {
-            if let Some(a) = rec.channels[ch] {
-                lo = lo.min(a.arrival_s);
-                hi = hi.max(a.arrival_s);
-            }
-        }
-        (hi - span_s, lo + span_s)
-    };
+    let band = |mask: u8, rec: &PingRecord| band_s(rec, mask, config);
     let mut mask = mask;
     // First arrival first: an untrusted arrival earlier than the trusted
     // band wins if a trusted channel, decided again inside its band, finds
@@ -106,8 +99,8 @@ pub(crate) fn enforce(
         .filter_map(|ch| rec.channels[ch].map(|a| (ch, a.arrival_s)))
         .filter(|&(_, t)| t < trust_lo)
         .min_by(|a, b| a.1.total_cmp(&b.1));
-    if let Some((ech, et)) = early {
-        let (lo, hi) = (et - span_s, et + span_s);
+    if let Some((ech, _)) = early {
+        let (lo, hi) = band_s(rec, 1 << ech, config);
         let mut confirmed = 1u8 << ech;
         let mut found = [None; CHANNELS];
         for ch in (0..CHANNELS).filter(|&ch| mask & (1 << ch) != 0) {
@@ -136,6 +129,36 @@ pub(crate) fn enforce(
         }
         rec.channels[ch] = redo(ch, band_lo, band_hi);
     }
+}
+
+/// Allowance for one arrival's timing error at its SNR, m: the spread of
+/// the matched-filter envelope's peak, `c·T / √(2·E/σ²)` with `T` the pulse
+/// length and `E/σ²` its energy over the noise variance per sample. It
+/// bounds a weak pulse's fit error (measured: the fit's RMSE is below it at
+/// every SNR of the accuracy report), and is 1.7 cm for the 1 ms pulse at
+/// 20 dB, 12 cm at 3 dB.
+pub(crate) fn slack_m(config: &RangingConfig, snr_db: f32) -> f64 {
+    let wf = &config.waveform;
+    let energy = wf.duration_s * config.sample_rate_hz * wf.energy_fraction();
+    let snr = 10f64.powf(snr_db.clamp(-20.0, 60.0) as f64 / 10.0);
+    config.sound_speed.m_per_s() * wf.duration_s / (2.0 * snr * energy.max(1.0)).sqrt()
+}
+
+/// The band of arrival times, s, consistent with every arrival of the
+/// channels in `mask`: within `side + tolerance + 2·slack` of each (the new
+/// arrival is given the same slack as the one it is checked against).
+pub(crate) fn band_s(rec: &PingRecord, mask: u8, config: &RangingConfig) -> (f64, f64) {
+    let c = config.sound_speed.m_per_s();
+    let base_m = config.detection.array_side_m + config.detection.consistency_tolerance_m;
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for ch in (0..CHANNELS).filter(|&ch| mask & (1 << ch) != 0) {
+        if let Some(a) = rec.channels[ch] {
+            let span_s = (base_m + 2.0 * slack_m(config, a.snr_db)) / c;
+            lo = lo.max(a.arrival_s - span_s);
+            hi = hi.min(a.arrival_s + span_s);
+        }
+    }
+    (lo, hi)
 }
 
 /// Continuity gate: a `Marginal` arrival more than `max_jump_m` (per ping
@@ -220,10 +243,13 @@ mod tests {
         // (they find nothing there), then channel B is decided again.
         assert_eq!(asked.iter().map(|a| a.0).collect::<Vec<_>>(), vec![0, 2, 1]);
         let (_, lo, hi) = asked[2];
-        // Band: within side + tolerance (0.75 m) of both trusted arrivals.
+        // Band: within side + tolerance (0.75 m) + twice the 20 dB slack
+        // (1.7 cm) of both trusted arrivals.
+        let slack = slack_m(&cfg, 20.0);
+        assert!((slack - 0.0174).abs() < 0.001, "{slack}");
         assert!(
-            ((hi - 1.0) * 1500.0 - 80.75).abs() < 1e-9
-                && ((lo - 1.0) * 1500.0 - 79.55).abs() < 1e-9
+            ((hi - 1.0) * 1500.0 - (80.75 + 2.0 * slack)).abs() < 1e-9
+                && ((lo - 1.0) * 1500.0 - (79.55 - 2.0 * slack)).abs() < 1e-9
         );
         assert_eq!(rec.channels[1], None);
         assert_eq!(rec.detected_count(), 2);

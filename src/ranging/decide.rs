@@ -53,6 +53,22 @@ const BURST_RING: usize = 64;
 /// Shortest echo delay of the two-path model, samples (grid and refinement).
 const MIN_ECHO_DELAY_SAMPLES: f64 = 2.0;
 
+/// Standard-normal quantile of the shape checks' false-rejection rate
+/// (1e-5 per check: a true pulse fails one of the three noise tests about
+/// once in 30 000 fits).
+const SHAPE_Z: f64 = 3.719;
+
+/// Upper `SHAPE_Z` quantile of a χ² with `n` degrees of freedom
+/// (Wilson–Hilferty; within 1 % for n ≥ 3). A residual of `n` noise
+/// samples exceeds `σ²·chi2_upper(n)` with probability 1e-5. (A normal
+/// approximation, `n + 4·√(2n)`, rejected 0.2 % of true pulses in the
+/// 10-sample guards.)
+fn chi2_upper(n: f64) -> f64 {
+    let n = n.max(1.0);
+    let h = 2.0 / (9.0 * n);
+    n * (1.0 - h + SHAPE_Z * h.sqrt()).powi(3)
+}
+
 /// Gram–Schmidt of the nuisance basis over `len` samples.
 fn orthonormal_trend(len: usize) -> Vec<[f64; TREND_TERMS]> {
     let mut q: Vec<[f64; TREND_TERMS]> = (0..len).map(|m| trend(m, len)).collect();
@@ -156,6 +172,9 @@ pub(crate) struct Decider {
     outlier_k: f64,
     marginal_db: f32,
     two_path: bool,
+    /// Least SNR (linear, `A²/2σ²` of the direct path) of an accepted
+    /// two-path fit.
+    two_path_min_snr: f64,
     echo_guard_s: f64,
     carrier_hz: f64,
     sound_speed: f64,
@@ -240,6 +259,7 @@ impl Decider {
             outlier_k: d.outlier_sigmas as f64,
             marginal_db: d.marginal_snr_db,
             two_path: d.two_path,
+            two_path_min_snr: 10f64.powf(d.two_path_min_snr_db as f64 / 10.0),
             echo_guard_s: d.echo_guard_s,
             carrier_hz: config.waveform.carrier_hz,
             sound_speed: config.sound_speed.m_per_s(),
@@ -429,7 +449,7 @@ impl Decider {
         }
         let tol = if clipped { self.tol.max(0.3) } else { self.tol };
         let dof = f.dof;
-        if f.rss > sigma2 * dof * (1.0 + 4.0 * (2.0 / dof).sqrt()) + tol * f.path_energy {
+        if f.rss > sigma2 * chi2_upper(dof) + tol * f.path_energy {
             return false;
         }
 
@@ -488,9 +508,7 @@ impl Decider {
             }
         }
         let quiet = |e: f64, n: f64| {
-            n < 1.0
-                || e <= sigma2 * n * (1.0 + 4.0 * (2.0 / n).sqrt())
-                    + 0.01 * tol / self.tol.max(1e-6) * f.path_energy
+            n < 1.0 || e <= sigma2 * chi2_upper(n) + 0.01 * tol / self.tol.max(1e-6) * f.path_energy
         };
         if !quiet(lead_e, lead_n) || !quiet(trail_e, trail_n) {
             return false;
@@ -512,7 +530,7 @@ impl Decider {
                 }
             }
             // About χ² with 8 degrees of freedom under a true pulse.
-            if gain > sigma2 * (8.0 + 4.0 * 4.0) + 0.5 * tol * f.path_energy {
+            if gain > sigma2 * chi2_upper(8.0) + 0.5 * tol * f.path_energy {
                 return false;
             }
         }
@@ -690,11 +708,12 @@ impl Decider {
 
     /// The coarse lag where the lobe of the local maximum at `q` (power `p`)
     /// peaks: a weak pulse's broad matched-filter top breaks into several
-    /// local maxima, the first of them well below the top and off the
-    /// pulse's start by up to half its length. If within half a pulse after
-    /// `q` the coarse power, never falling below `p/2`, reaches `2p`, that
-    /// highest lag is returned; otherwise `q`. (An echo more than half a
-    /// pulse later, or after a dip, keeps its own candidate.)
+    /// local maxima, the first of them off the pulse's start by up to half
+    /// its length, while the maximum-likelihood lag is the lobe's highest
+    /// point. The highest coarse lag within half a pulse after `q`, before
+    /// the power first falls below `p/2`, is returned (`q` if none is
+    /// higher). An echo more than half a pulse later, or after a dip, keeps
+    /// its own candidate; an overlapping one is left to the two-path fit.
     fn lobe_top(&self, v: &View, q: i64, p: f32) -> i64 {
         let reach = (self.ds / 2 / self.step).max(1);
         let mut best = (q, p);
@@ -707,11 +726,7 @@ impl Decider {
                 best = (j, x);
             }
         }
-        if best.1 >= 1.5 * p {
-            best.0
-        } else {
-            q
-        }
+        best.0
     }
 
     /// Onsets of carrier energy in the `lookback` before an accepted arrival
@@ -1078,8 +1093,13 @@ impl Decider {
             (t, (f, t2))
         };
         let (fit, r2) = fit;
-        if self.check(a, b, &[tau, r2], &fit, sigma2, clipped)
-            && self.strong_enough(fit.amp[0].min(self.effective_amp(&fit)), sigma2)
+        // Below `two_path_min_snr`, a short burst (a direct path and a
+        // near-cancelling "echo" one burst-length later) fits about as well
+        // as a true overlap: too weak to tell apart, so not accepted.
+        let (eff, direct) = (self.effective_amp(&fit), fit.amp[0]);
+        if direct * direct / (2.0 * sigma2) >= self.two_path_min_snr
+            && self.check(a, b, &[tau, r2], &fit, sigma2, clipped)
+            && self.strong_enough(fit.amp[0].min(eff), sigma2)
         {
             Some(Accepted {
                 tau: (base + a as i64) as f64 + tau,
