@@ -5,14 +5,24 @@
 //! C, …) from one buffer allocated at open time, so memory stays flat however
 //! long the capture is:
 //!
-//! - 16-bit PCM and 32-bit IEEE float are decoded in bulk: the raw bytes are
-//!   read into a reused byte buffer and converted with `from_le_bytes`
-//!   (about 20× faster than a per-sample iterator, see
-//!   `docs/analyze.md`). Blocks are [`Block::I16`] (raw counts, full scale
-//!   ±32768) and [`Block::F32`] (full scale ±1.0) respectively.
-//! - Every other encoding hound reads (8-, 24- and 32-bit integer, 24 bits in
-//!   a 4-byte container) goes through hound's sample iterator and is scaled
-//!   to [`Block::F32`] with full scale ±1.0.
+//! Every encoding hound decodes is decoded in bulk: the raw bytes of a block
+//! are read into a byte buffer allocated once and converted with
+//! `from_le_bytes`, exactly as hound's per-sample iterator would (see
+//! `decode.rs`; several times faster than the iterator, see
+//! `docs/analyze.md`):
+//!
+//! - 16-bit PCM gives [`Block::I16`] (raw counts, full scale ±32768);
+//! - 8-bit (unsigned, offset 128), 24-bit (3 bytes, or the low 3 bytes of a
+//!   4-byte container) and 32-bit integer PCM give [`Block::F32`] scaled by
+//!   2^−(bits−1) to full scale ±1.0, and 32-bit IEEE float gives
+//!   [`Block::F32`] unchanged.
+//!
+//! hound parses the header (plain PCM, IEEE float or WAVE_FORMAT_EXTENSIBLE
+//! fmt chunks, other chunks before `data` skipped); the container size is
+//! taken from what hound itself derived (the data chunk's byte length over
+//! its sample count), so the bulk decoder and hound can never disagree on
+//! it. Combinations hound's decoder refuses (e.g. 16 valid bits in a 4-byte
+//! container) are refused up front as [`WavReadError::UnsupportedFormat`].
 //!
 //! Before any sample is handed out the reader checks what it can: the file
 //! is a RIFF/WAVE file, it has exactly 3 channels, the sample rate can carry
@@ -22,7 +32,10 @@
 //! anyway is reported as [`WavReadError::EndedEarly`] on the block that hits
 //! the end.
 
+mod decode;
+
 use crate::waveform::{Waveform, WaveformError};
+use decode::Layout;
 use std::fmt;
 use std::fs::File;
 use std::io::{self, BufReader, Read};
@@ -228,71 +241,40 @@ impl Block<'_> {
 }
 
 /// Counts the bytes hound consumes while parsing the header and keeps the
-/// first [`HEADER_PREFIX_MAX`] of them, to find the fmt chunk's block
-/// alignment (hound does not expose the container size).
+/// last four of them: when hound returns, those are the length field of the
+/// data chunk's header (hound reads nothing after it).
 struct CountingReader<R> {
     inner: R,
     count: u64,
-    prefix: Vec<u8>,
+    tail: [u8; 4],
 }
-
-/// How much of the header is kept to look up the fmt chunk.
-const HEADER_PREFIX_MAX: usize = 1 << 16;
 
 impl<R: Read> Read for CountingReader<R> {
     fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
         let n = self.inner.read(buf)?;
         self.count += n as u64;
-        let room = HEADER_PREFIX_MAX.saturating_sub(self.prefix.len());
-        self.prefix.extend_from_slice(&buf[..n.min(room)]);
+        for &b in &buf[n.saturating_sub(4)..n] {
+            self.tail = [self.tail[1], self.tail[2], self.tail[3], b];
+        }
         Ok(n)
     }
-}
-
-/// The block alignment (bytes per frame) of the last fmt chunk before the
-/// data chunk in `header` (the one hound uses), walking the RIFF chunks as
-/// hound does; `None` if the walk leaves the kept prefix.
-fn fmt_block_align(header: &[u8]) -> Option<u16> {
-    let mut pos = 12usize;
-    let mut align = None;
-    while pos.checked_add(8)? <= header.len() {
-        let id = &header[pos..pos + 4];
-        let len = u32::from_le_bytes(header[pos + 4..pos + 8].try_into().ok()?) as usize;
-        if id == b"data" {
-            return align;
-        }
-        if id == b"fmt " {
-            let at = pos + 8 + 12;
-            let b = header.get(at..at + 2)?;
-            align = Some(u16::from_le_bytes([b[0], b[1]]));
-        }
-        pos = pos.checked_add(8)?.checked_add(len)?;
-    }
-    None
 }
 
 /// The stream after the 12 bytes checked up front.
 type Source<R> = io::Chain<io::Cursor<[u8; 12]>, R>;
 
-enum Decoder<R> {
-    /// 16-bit PCM, bulk-decoded.
-    I16 {
-        source: R,
-        bytes: Vec<u8>,
-        out: Vec<i16>,
-    },
-    /// 32-bit float, bulk-decoded.
-    F32 {
-        source: R,
-        bytes: Vec<u8>,
-        out: Vec<f32>,
-    },
-    /// Anything else hound reads, through its sample iterator.
-    Hound {
-        reader: hound::WavReader<io::Chain<io::Cursor<Vec<u8>>, R>>,
-        scale: f32,
-        out: Vec<f32>,
-    },
+/// The bulk decoder: raw bytes of one block, and the decoded samples.
+struct Decoder<R> {
+    source: R,
+    layout: Layout,
+    bytes: Vec<u8>,
+    out: Out,
+}
+
+/// The decoded block buffer: raw counts for 16-bit PCM, f32 otherwise.
+enum Out {
+    I16(Vec<i16>),
+    F32(Vec<f32>),
 }
 
 /// A validated 3-channel capture, read block by block with buffers allocated once.
@@ -410,20 +392,17 @@ impl<R: Read> CaptureReader<R> {
         let counting = CountingReader {
             inner: io::Cursor::new(magic).chain(source),
             count: 0,
-            prefix: Vec::with_capacity(256),
+            tail: [0; 4],
         };
         let reader = hound::WavReader::new(counting).map_err(map_hound)?;
         let spec = reader.spec();
         let declared_samples = u64::from(reader.len());
         let counting = reader.into_inner();
         let data_offset_bytes = counting.count;
-        let bytes_per_sample = match fmt_block_align(&counting.prefix) {
-            Some(align) => align / spec.channels.max(1),
-            // A header longer than the kept prefix: the smallest container.
-            None => spec.bits_per_sample.div_ceil(8),
-        };
+        // hound checked data_len == samples · (block_align / channels) with the
+        // fmt chunk it used, so this is its container size exactly.
+        let data_len = u64::from(u32::from_le_bytes(counting.tail));
         let source = counting.inner;
-        let data_len = declared_samples * u64::from(bytes_per_sample);
 
         if spec.channels != CAPTURE_CHANNELS {
             return Err(WavReadError::WrongChannelCount {
@@ -440,25 +419,34 @@ impl<R: Read> CaptureReader<R> {
             }
             Err(source) => return Err(WavReadError::BadWaveform { source }),
         }
-        let encoding = match (spec.sample_format, spec.bits_per_sample, bytes_per_sample) {
-            (hound::SampleFormat::Float, 32, 4) => SampleEncoding::Float32,
-            (hound::SampleFormat::Float, _, _) => {
-                return Err(WavReadError::UnsupportedFormat {
-                    reason: "float samples other than 32-bit",
+        if declared_samples == 0 {
+            return Err(WavReadError::NoSamples);
+        }
+        let bytes_per_sample = match u16::try_from(data_len / declared_samples) {
+            Ok(b) if u64::from(b) * declared_samples == data_len => b,
+            _ => {
+                return Err(WavReadError::Malformed {
+                    reason: "data chunk length is not a multiple of the sample size",
                 })
             }
-            (hound::SampleFormat::Int, 8, 1)
-            | (hound::SampleFormat::Int, 16, 2)
-            | (hound::SampleFormat::Int, 24, 3)
-            | (hound::SampleFormat::Int, 24, 4)
-            | (hound::SampleFormat::Int, 32, 4) => SampleEncoding::Int {
+        };
+        let Some(layout) =
+            Layout::from_hound(spec.sample_format, spec.bits_per_sample, bytes_per_sample)
+        else {
+            return Err(WavReadError::UnsupportedFormat {
+                reason: match spec.sample_format {
+                    hound::SampleFormat::Float => "float samples other than 32-bit",
+                    hound::SampleFormat::Int => {
+                        "integer samples must be 8, 16, 24 or 32 bits (24 in 3 or 4 bytes)"
+                    }
+                },
+            });
+        };
+        let encoding = match layout {
+            Layout::F32 => SampleEncoding::Float32,
+            _ => SampleEncoding::Int {
                 bits: spec.bits_per_sample,
             },
-            (hound::SampleFormat::Int, _, _) => {
-                return Err(WavReadError::UnsupportedFormat {
-                    reason: "integer samples must be 8, 16, 24 or 32 bits (24 in 3 or 4 bytes)",
-                })
-            }
         };
         let frame_bytes = u64::from(CAPTURE_CHANNELS) * u64::from(bytes_per_sample);
         if data_len % frame_bytes != 0 {
@@ -467,9 +455,6 @@ impl<R: Read> CaptureReader<R> {
             });
         }
         let frames = data_len / frame_bytes;
-        if frames == 0 {
-            return Err(WavReadError::NoSamples);
-        }
         let info = CaptureInfo {
             sample_rate_hz: spec.sample_rate,
             encoding,
@@ -489,30 +474,15 @@ impl<R: Read> CaptureReader<R> {
 
         let block_frames = block_frames.max(1);
         let block_samples = block_frames * usize::from(CAPTURE_CHANNELS);
-        let decoder = match encoding {
-            SampleEncoding::Int { bits: 16 } => Decoder::I16 {
-                source,
-                bytes: vec![0u8; block_samples * 2],
-                out: vec![0i16; block_samples],
-            },
-            SampleEncoding::Float32 => Decoder::F32 {
-                source,
-                bytes: vec![0u8; block_samples * 4],
-                out: vec![0f32; block_samples],
-            },
-            SampleEncoding::Int { bits } => {
-                // hound's WavReader parses its own header; give it a minimal
-                // canonical one describing the data chunk, followed by the
-                // data itself (the stream is positioned at its first byte).
-                let header = canonical_header(&info, bits);
-                let reader = hound::WavReader::new(io::Cursor::new(header).chain(source))
-                    .map_err(map_hound)?;
-                Decoder::Hound {
-                    reader,
-                    scale: (-f32::from(bits - 1)).exp2(),
-                    out: vec![0f32; block_samples],
-                }
-            }
+        let out = match layout {
+            Layout::I16 => Out::I16(vec![0i16; block_samples]),
+            _ => Out::F32(vec![0f32; block_samples]),
+        };
+        let decoder = Decoder {
+            source,
+            layout,
+            bytes: vec![0u8; block_samples * layout.container_bytes()],
+            out,
         };
         Ok(CaptureReader {
             info,
@@ -552,91 +522,27 @@ impl<R: Read> CaptureReader<R> {
             declared_frames,
             frames_read: frames_read + (got_samples / usize::from(CAPTURE_CHANNELS)) as u64,
         };
-        let block = match &mut self.decoder {
-            Decoder::I16 { source, bytes, out } => {
-                let bytes = &mut bytes[..samples * 2];
-                let got = read_full(source, bytes)?;
-                if got < bytes.len() {
-                    return Err(ended_early(got / 2));
-                }
+        let decoder = &mut self.decoder;
+        let bytes = &mut decoder.bytes[..samples * decoder.layout.container_bytes()];
+        let got = read_full(&mut decoder.source, bytes)?;
+        if got < bytes.len() {
+            return Err(ended_early(got / decoder.layout.container_bytes()));
+        }
+        let block = match &mut decoder.out {
+            Out::I16(out) => {
                 let out = &mut out[..samples];
-                for (o, b) in out.iter_mut().zip(bytes.chunks_exact(2)) {
-                    *o = i16::from_le_bytes([b[0], b[1]]);
-                }
+                decode::i16_le(bytes, out);
                 Block::I16(out)
             }
-            Decoder::F32 { source, bytes, out } => {
-                let bytes = &mut bytes[..samples * 4];
-                let got = read_full(source, bytes)?;
-                if got < bytes.len() {
-                    return Err(ended_early(got / 4));
-                }
+            Out::F32(out) => {
                 let out = &mut out[..samples];
-                for (o, b) in out.iter_mut().zip(bytes.chunks_exact(4)) {
-                    *o = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-                }
-                Block::F32(out)
-            }
-            Decoder::Hound { reader, scale, out } => {
-                let out = &mut out[..samples];
-                let mut it = reader.samples::<i32>();
-                for (k, o) in out.iter_mut().enumerate() {
-                    match it.next() {
-                        Some(Ok(v)) => *o = v as f32 * *scale,
-                        Some(Err(hound::Error::IoError(e)))
-                            if matches!(
-                                e.kind(),
-                                io::ErrorKind::UnexpectedEof | io::ErrorKind::Other
-                            ) =>
-                        {
-                            return Err(ended_early(k))
-                        }
-                        Some(Err(e)) => return Err(map_hound(e)),
-                        None => return Err(ended_early(k)),
-                    }
-                }
+                decode::to_f32(decoder.layout, bytes, out);
                 Block::F32(out)
             }
         };
         self.frames_read += frames as u64;
         Ok(Some(block))
     }
-}
-
-/// A minimal WAVE header (RIFF, fmt, data) describing `info`'s data chunk,
-/// for handing the data to hound's general decoder.
-fn canonical_header(info: &CaptureInfo, bits: u16) -> Vec<u8> {
-    let channels = CAPTURE_CHANNELS;
-    let block_align = channels * info.bytes_per_sample;
-    let byte_rate = u32::from(block_align).wrapping_mul(info.sample_rate_hz);
-    let data_len = info.data_len_bytes() as u32;
-    let extensible = bits != info.bytes_per_sample * 8;
-    let fmt_len: u32 = if extensible { 40 } else { 16 };
-    let mut h = Vec::with_capacity(68);
-    h.extend_from_slice(b"RIFF");
-    h.extend_from_slice(&(4 + 8 + fmt_len + 8).wrapping_add(data_len).to_le_bytes());
-    h.extend_from_slice(b"WAVE");
-    h.extend_from_slice(b"fmt ");
-    h.extend_from_slice(&fmt_len.to_le_bytes());
-    h.extend_from_slice(&(if extensible { 0xfffeu16 } else { 1u16 }).to_le_bytes());
-    h.extend_from_slice(&channels.to_le_bytes());
-    h.extend_from_slice(&info.sample_rate_hz.to_le_bytes());
-    h.extend_from_slice(&byte_rate.to_le_bytes());
-    h.extend_from_slice(&block_align.to_le_bytes());
-    h.extend_from_slice(&(info.bytes_per_sample * 8).to_le_bytes());
-    if extensible {
-        h.extend_from_slice(&22u16.to_le_bytes());
-        h.extend_from_slice(&bits.to_le_bytes());
-        h.extend_from_slice(&0u32.to_le_bytes());
-        // KSDATAFORMAT_SUBTYPE_PCM
-        h.extend_from_slice(&[
-            0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x10, 0x00, 0x80, 0x00, 0x00, 0xaa, 0x00, 0x38,
-            0x9b, 0x71,
-        ]);
-    }
-    h.extend_from_slice(b"data");
-    h.extend_from_slice(&data_len.to_le_bytes());
-    h
 }
 
 #[cfg(test)]
@@ -661,6 +567,43 @@ mod tests {
             w.finalize().unwrap();
         }
         cursor.into_inner()
+    }
+
+    /// A minimal WAVE header (RIFF, fmt, data) for `frames` 3-channel frames
+    /// of `bits`-bit integer PCM in `container`-byte samples: a plain 16-byte
+    /// PCM fmt chunk, or WAVE_FORMAT_EXTENSIBLE with `bits` valid bits.
+    fn pcm_header(bits: u16, container: u16, frames: u32, extensible: bool) -> Vec<u8> {
+        let channels = CAPTURE_CHANNELS;
+        let block_align = channels * container;
+        let byte_rate = u32::from(block_align) * 40_000;
+        let data_len = frames * u32::from(block_align);
+        let fmt_len: u32 = if extensible { 40 } else { 16 };
+        let mut h = Vec::with_capacity(68);
+        h.extend_from_slice(b"RIFF");
+        h.extend_from_slice(&(4 + 8 + fmt_len + 8 + data_len).to_le_bytes());
+        h.extend_from_slice(b"WAVE");
+        h.extend_from_slice(b"fmt ");
+        h.extend_from_slice(&fmt_len.to_le_bytes());
+        h.extend_from_slice(&(if extensible { 0xfffeu16 } else { 1u16 }).to_le_bytes());
+        h.extend_from_slice(&channels.to_le_bytes());
+        h.extend_from_slice(&40_000u32.to_le_bytes());
+        h.extend_from_slice(&byte_rate.to_le_bytes());
+        h.extend_from_slice(&block_align.to_le_bytes());
+        let stored_bits = if extensible { container * 8 } else { bits };
+        h.extend_from_slice(&stored_bits.to_le_bytes());
+        if extensible {
+            h.extend_from_slice(&22u16.to_le_bytes());
+            h.extend_from_slice(&bits.to_le_bytes());
+            h.extend_from_slice(&0u32.to_le_bytes());
+            // KSDATAFORMAT_SUBTYPE_PCM
+            h.extend_from_slice(&[
+                0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x10, 0x00, 0x80, 0x00, 0x00, 0xaa, 0x00, 0x38,
+                0x9b, 0x71,
+            ]);
+        }
+        h.extend_from_slice(b"data");
+        h.extend_from_slice(&data_len.to_le_bytes());
+        h
     }
 
     fn spec(channels: u16, rate: u32, bits: u16, float: bool) -> hound::WavSpec {
@@ -840,7 +783,7 @@ mod tests {
             }
             other => panic!("expected EndedEarly, got {:?}", other.err()),
         }
-        // Same for the general (hound iterator) path.
+        // Same for 24-bit (3-byte containers).
         let g24 = wav_bytes(spec(3, 40_000, 24, false), 100, ramp);
         let cut24 = &g24[..g24.len() - 10];
         assert!(matches!(
@@ -878,36 +821,53 @@ mod tests {
 
     #[test]
     fn twenty_four_bits_in_four_byte_containers() {
-        // WAVE_FORMAT_EXTENSIBLE, 32-bit container, 24 valid bits (hound
-        // reads the low three bytes).
-        let info = CaptureInfo {
-            sample_rate_hz: 40_000,
-            encoding: SampleEncoding::Int { bits: 24 },
-            bytes_per_sample: 4,
-            frames: 2,
-            data_offset_bytes: 68,
-        };
-        let mut bytes = canonical_header(&info, 24);
-        assert_eq!(bytes.len(), 68);
+        // 32-bit containers, 24 valid bits: hound reads the low three bytes
+        // and ignores the top one, with an extensible header and with a
+        // plain PCM header whose block alignment says 4 bytes per sample.
         let vals: [i32; 6] = [0, 1 << 22, -(1 << 22), (1 << 23) - 1, -(1 << 23), 12345];
-        for v in vals {
-            bytes.extend_from_slice(&(v as u32 & 0x00ff_ffff).to_le_bytes());
+        for extensible in [true, false] {
+            let mut bytes = pcm_header(24, 4, 2, extensible);
+            assert_eq!(bytes.len(), if extensible { 68 } else { 44 });
+            for (k, v) in vals.iter().enumerate() {
+                let top = [0x00u32, 0xff, 0x5a][k % 3] << 24;
+                bytes.extend_from_slice(&((*v as u32 & 0x00ff_ffff) | top).to_le_bytes());
+            }
+            let mut r = open_bytes(&bytes, 8).unwrap();
+            assert_eq!(r.info().bytes_per_sample, 4);
+            assert_eq!(r.info().encoding, SampleEncoding::Int { bits: 24 });
+            assert_eq!(r.info().frames, 2);
+            let got = read_all(&mut r).unwrap();
+            for (g, v) in got.iter().zip(vals) {
+                assert_eq!(*g, v as f32 / 8_388_608.0);
+            }
+            // Cut by one container: truncated, counted in 12-byte frames.
+            assert!(matches!(
+                open_bytes(&bytes[..bytes.len() - 4], 8),
+                Err(WavReadError::Truncated {
+                    declared_frames: 2,
+                    available_frames: 1
+                })
+            ));
         }
-        let mut r = open_bytes(&bytes, 8).unwrap();
-        assert_eq!(r.info().bytes_per_sample, 4);
-        assert_eq!(r.info().frames, 2);
-        let got = read_all(&mut r).unwrap();
-        for (g, v) in got.iter().zip(vals) {
-            assert_eq!(*g, v as f32 / 8_388_608.0);
+    }
+
+    #[test]
+    fn containers_hound_cannot_decode_are_refused_up_front() {
+        // (valid bits, container bytes) that hound's i32 decoder rejects.
+        for (bits, container) in [(16u16, 4u16), (8, 2), (16, 3), (8, 4)] {
+            let mut bytes = pcm_header(bits, container, 1, true);
+            bytes.extend(std::iter::repeat(0u8).take(3 * usize::from(container)));
+            assert!(
+                matches!(
+                    open_bytes(&bytes, 8),
+                    Err(WavReadError::UnsupportedFormat { .. })
+                ),
+                "{bits} bits in {container} bytes"
+            );
+            // Confirm hound really refuses to decode these samples.
+            let mut h = hound::WavReader::new(&bytes[..]).unwrap();
+            assert!(h.samples::<i32>().next().unwrap().is_err());
         }
-        // Cut by one container: truncated, counted in 12-byte frames.
-        assert!(matches!(
-            open_bytes(&bytes[..bytes.len() - 4], 8),
-            Err(WavReadError::Truncated {
-                declared_frames: 2,
-                available_frames: 1
-            })
-        ));
     }
 
     #[test]
