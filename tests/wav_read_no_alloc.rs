@@ -1,5 +1,7 @@
-//! Reading blocks does not allocate after `CaptureReader::from_reader`, on
-//! the bulk (16-bit, float) and the general (hound iterator) paths.
+//! Reading blocks does not allocate after `CaptureReader::from_reader`, for
+//! every encoding (all bulk-decoded): 8-, 16-, 24- (3- and 4-byte
+//! containers) and 32-bit integer PCM, and 32-bit float, including a partial
+//! final block.
 
 use std::io::Cursor;
 use tracking_buoy::io::wav::{Block, CaptureReader};
@@ -11,20 +13,23 @@ mod counting_alloc;
 #[global_allocator]
 static GLOBAL: counting_alloc::CountingAlloc = counting_alloc::CountingAlloc;
 
-fn wav(bits: u16, float: bool, frames: usize) -> Vec<u8> {
-    let spec = hound::WavSpec {
-        channels: 3,
-        sample_rate: 40_000,
-        bits_per_sample: bits,
-        sample_format: if float {
-            hound::SampleFormat::Float
-        } else {
-            hound::SampleFormat::Int
+fn wav(bits: u16, container: u16, float: bool, frames: usize) -> Vec<u8> {
+    let spec = hound::WavSpecEx {
+        spec: hound::WavSpec {
+            channels: 3,
+            sample_rate: 40_000,
+            bits_per_sample: bits,
+            sample_format: if float {
+                hound::SampleFormat::Float
+            } else {
+                hound::SampleFormat::Int
+            },
         },
+        bytes_per_sample: container,
     };
     let mut c = Cursor::new(Vec::new());
     {
-        let mut w = hound::WavWriter::new(&mut c, spec).unwrap();
+        let mut w = hound::WavWriter::new_with_spec_ex(&mut c, spec).unwrap();
         for n in 0..frames * 3 {
             if float {
                 w.write_sample((n % 100) as f32 / 100.0).unwrap();
@@ -40,8 +45,16 @@ fn wav(bits: u16, float: bool, frames: usize) -> Vec<u8> {
 #[test]
 fn blocks_do_not_allocate() {
     counting_alloc::enable();
-    for (bits, float) in [(16, false), (32, true), (24, false), (8, false)] {
-        let bytes = wav(bits, float, 20_000);
+    for (bits, container, float) in [
+        (16, 2, false),
+        (32, 4, true),
+        (24, 3, false),
+        (24, 4, false),
+        (32, 4, false),
+        (8, 1, false),
+    ] {
+        // 20 full blocks of 1000 frames and a partial one of 7.
+        let bytes = wav(bits, container, float, 20_007);
         let mut r = CaptureReader::from_reader(
             &bytes[..],
             Some(bytes.len() as u64),
@@ -58,11 +71,11 @@ fn blocks_do_not_allocate() {
             };
         }
         let after = counting_alloc::allocations();
-        assert_eq!(samples, 60_000);
+        assert_eq!(samples, 60_021);
         assert_eq!(
             after - before,
             0,
-            "{bits}-bit float={float}: allocations while reading"
+            "{bits}-bit in {container} bytes, float={float}: allocations while reading"
         );
     }
 }
