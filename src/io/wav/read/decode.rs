@@ -79,13 +79,13 @@ pub(super) fn to_f32(layout: Layout, bytes: &[u8], out: &mut [f32]) {
         }
         Layout::I24 => {
             for (o, b) in out.iter_mut().zip(bytes.chunks_exact(3)) {
-                // Arithmetic shift: sign-extends from bit 23, as hound does.
-                *o = (i32::from_le_bytes([0, b[0], b[1], b[2]]) >> 8) as f32 * SCALE_24;
+                *o = sext24(u32::from_le_bytes([b[0], b[1], b[2], 0])) as f32 * SCALE_24;
             }
         }
         Layout::I24In4 => {
             for (o, b) in out.iter_mut().zip(bytes.chunks_exact(4)) {
-                *o = (i32::from_le_bytes([0, b[0], b[1], b[2]]) >> 8) as f32 * SCALE_24;
+                // The top byte is shifted out, bit 23 sign-extended.
+                *o = sext24(u32::from_le_bytes([b[0], b[1], b[2], b[3]])) as f32 * SCALE_24;
             }
         }
         Layout::I32 => {
@@ -100,6 +100,12 @@ pub(super) fn to_f32(layout: Layout, bytes: &[u8], out: &mut [f32]) {
         }
         Layout::I16 => {}
     }
+}
+
+/// The low 24 bits of `w` as a signed integer (sign-extended from bit 23).
+#[inline(always)]
+fn sext24(w: u32) -> i32 {
+    ((w << 8) as i32) >> 8
 }
 
 #[cfg(test)]
