@@ -15,6 +15,7 @@ use tracking_buoy::acoustics::SoundSpeed;
 use tracking_buoy::geometry::ArrayGeometry;
 use tracking_buoy::ranging::{crb, PingRecord, RangingConfig, RangingCore};
 use tracking_buoy::rng::Rng;
+use tracking_buoy::synth::scenario::CLIPPED_PEAK_FS;
 use tracking_buoy::synth::{
     frames_for, CaptureSynth, PingTruth, Scenario as Preset, ScenarioParams, SynthConfig,
 };
@@ -426,7 +427,10 @@ fn synth_section(failures: &mut Vec<String>) {
                 .expect("preset");
             cfg.waveform = wf;
             let st = synth_stats(cfg, seconds, int16);
-            let bound = if label == "ramped" {
+            let bound = if label == "ramped" && sc == Preset::Clipped {
+                // Saturated samples carry (almost) nothing: the censored-data bound.
+                crb::clipped_range_std_m(&wf, FS, 20.0, CLIPPED_PEAK_FS, 0.9999, C)
+            } else if label == "ramped" {
                 crb::range_std_m(&wf, FS, 20.0, C)
             } else {
                 f64::INFINITY
@@ -849,7 +853,7 @@ fn scenarios(failures: &mut Vec<String>) {
             int16: true,
         };
         let bound = if label == "ramped" {
-            crb::range_std_m(&wf, FS, 30.0, C)
+            crb::clipped_range_std_m(&wf, FS, 30.0, 2.0, 0.9999, C)
         } else {
             f64::INFINITY
         };

@@ -196,6 +196,43 @@ fn clipped_int16_within_a_centimetre_or_two() {
 }
 
 #[test]
+fn clipped_int16_at_the_censored_data_bound() {
+    // 2 × full scale: about 2/3 of the pulse samples saturate. The bound of
+    // an unbiased estimator is then the censored-data CRB (what the
+    // unsaturated samples and the saturation itself say): 0.64 cm at 20 dB,
+    // 0.31 cm at 30 dB, against 0.48 / 0.15 cm unclipped. The fit, which keeps
+    // the saturated samples in its linear model, reaches it: RMSE 0.94–1.01×
+    // at 20 dB, 0.66–0.75× at 30 dB over seeds 3, 5, 7, 11, 13
+    // (`examples/ranging_clipped_diag.rs`). On this seed a final refit
+    // without the saturated samples measured 1.47× / 1.22× (max 2.1 cm at
+    // 30 dB), a censored active-set refit 1.08× / 0.86×. The UUV drifts, so
+    // the sub-sample offset varies from ping to ping.
+    let wf = Waveform::default().with_ramps(100e-6);
+    for (snr_db, ratio, max_m) in [(20.0, 1.1, 0.032), (30.0, 0.85, 0.01)] {
+        let mut cfg = Scenario::Clipped
+            .config(&ScenarioParams {
+                seed: 11,
+                snr_db: Some(snr_db),
+                ..ScenarioParams::default()
+            })
+            .unwrap();
+        cfg.waveform = wf;
+        cfg.beacon.velocity_ned_m_per_s = [0.3, 0.18, 0.0];
+        let (recs, truth) = run(cfg, 20.0, 4000, true);
+        let (errs, missed, invented) = score(&recs, &truth);
+        assert_eq!((missed, invented), (0, 0));
+        assert!(errs.len() >= 290, "{} fixes", errs.len());
+        let bound = crb::clipped_range_std_m(&wf, 40_000.0, snr_db, 2.0, 0.9999, 1500.0);
+        let max = errs.iter().copied().fold(0.0, f64::max);
+        assert!(
+            rms(&errs) < ratio * bound && max < max_m,
+            "{snr_db} dB: RMSE {} m, max {max} m, censored CRB {bound} m",
+            rms(&errs)
+        );
+    }
+}
+
+#[test]
 fn harbour_capture_is_independent_of_chunking() {
     let cfg = preset(Scenario::Harbour, 10, Waveform::default());
     let (a, _) = run(cfg, 1.5, 60_000, false);

@@ -93,9 +93,182 @@ pub fn range_std_m(waveform: &Waveform, sample_rate_hz: f64, snr_db: f64, c_m_pe
     c_m_per_s * arrival_time_std_s(waveform, sample_rate_hz, snr_db)
 }
 
+/// Fisher information about the mean `s` of one sample `N(s, σ²)` read
+/// through a converter that saturates at ±`clip` (a two-sided censored,
+/// "Tobit", observation), × σ²: 1 far inside the range, ≈ 0 deep in
+/// saturation, the probability of saturating still carrying some near the
+/// clip level. With `z± = (±clip − s)/σ`:
+/// `Φ(z+) − Φ(z−) − z+φ(z+) + z−φ(z−) + φ(z+)²/(1 − Φ(z+)) + φ(z−)²/Φ(z−)`.
+pub fn censored_sample_information(s: f64, clip: f64, sigma: f64) -> f64 {
+    if !sigma.is_finite() || sigma <= 0.0 || !clip.is_finite() {
+        return 1.0;
+    }
+    let zu = (clip - s) / sigma;
+    let zl = (-clip - s) / sigma;
+    let (pu, pl) = (normal_cdf(zu), normal_cdf(zl));
+    let inner = (pu - pl) - (zu * normal_pdf(zu) - zl * normal_pdf(zl));
+    let up = if 1.0 - pu > 1e-300 {
+        normal_pdf(zu).powi(2) / (1.0 - pu)
+    } else {
+        0.0
+    };
+    let lo = if pl > 1e-300 {
+        normal_pdf(zl).powi(2) / pl
+    } else {
+        0.0
+    };
+    (inner + up + lo).clamp(0.0, 1.0)
+}
+
+/// CRB standard deviation of the arrival time, samples, of one
+/// configuration of a pulse of peak `peak_fs` (full-scale units) through a
+/// converter saturating at ±`clip_level`, white noise `noise_rms_fs` per
+/// sample: the pulse starts `offset_samples` after a sample, with
+/// start-referred carrier phase `phase_rad` (the path is
+/// `peak·value_at(t − τ, φ)`); amplitude and phase unknown. Each sample's
+/// information is weighted by [`censored_sample_information`].
+/// `clip_level = ∞` gives the unclipped bound. Infinite when the delay is not
+/// identifiable (a rectangular tone).
+pub fn clipped_arrival_time_std_at_samples(
+    waveform: &Waveform,
+    sample_rate_hz: f64,
+    offset_samples: f64,
+    phase_rad: f64,
+    peak_fs: f64,
+    noise_rms_fs: f64,
+    clip_level: f64,
+) -> f64 {
+    let fs = sample_rate_hz;
+    let tau = 2.0 + offset_samples;
+    let n = (waveform.duration_s * fs).ceil() as i64 + 6;
+    let h = 1e-4; // samples, for the central difference
+    let sigma2 = noise_rms_fs * noise_rms_fs;
+    let mut j = [[0.0f64; 3]; 3];
+    for i in 0..n {
+        let x = |tau: f64| (i as f64 - tau) / fs;
+        let s = peak_fs * waveform.value_at(x(tau), phase_rad);
+        let d = peak_fs
+            * (waveform.value_at(x(tau + h), phase_rad) - waveform.value_at(x(tau - h), phase_rad))
+            / (2.0 * h);
+        let g = [
+            d,
+            waveform.value_at(x(tau), 0.0),
+            waveform.value_at(x(tau), 0.5 * PI),
+        ];
+        let w = censored_sample_information(s, clip_level, noise_rms_fs) / sigma2;
+        for r in 0..3 {
+            for c in 0..3 {
+                j[r][c] += w * g[r] * g[c];
+            }
+        }
+    }
+    // (J⁻¹)_ττ = det(J_ab) / det(J).
+    let minor = j[1][1] * j[2][2] - j[1][2] * j[2][1];
+    let det = j[0][0] * minor - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
+        + j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0]);
+    if det > 1e-12 * j[0][0] * minor && minor > 0.0 {
+        (minor / det).sqrt()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// CRB standard deviation of the range, m, of a pulse peaking at `peak_fs`
+/// full scale through a converter saturating at ±`clip_level`, at SNR
+/// `snr_db` (`peak²/2` over the noise variance, before saturation), as
+/// `√E[CRB]` over 16 sub-sample offsets and 8 phases (like
+/// [`range_std_m`], which it equals without clipping). The bound of an
+/// unbiased estimator on a clipped capture: the saturated samples carry
+/// almost nothing (only that |s| ≥ clip), so it is larger than the
+/// unclipped bound.
+pub fn clipped_range_std_m(
+    waveform: &Waveform,
+    sample_rate_hz: f64,
+    snr_db: f64,
+    peak_fs: f64,
+    clip_level: f64,
+    c_m_per_s: f64,
+) -> f64 {
+    let sigma = peak_fs / (2.0 * 10f64.powf(snr_db / 10.0)).sqrt();
+    let mut var = 0.0;
+    for off in 0..16 {
+        for p in 0..8 {
+            let sd = clipped_arrival_time_std_at_samples(
+                waveform,
+                sample_rate_hz,
+                (off as f64 + 0.5) / 16.0,
+                p as f64 * PI / 8.0,
+                peak_fs,
+                sigma,
+                clip_level,
+            );
+            var += sd * sd;
+        }
+    }
+    c_m_per_s * (var / 128.0).sqrt() / sample_rate_hz
+}
+
+fn normal_pdf(z: f64) -> f64 {
+    (-0.5 * z * z).exp() / (2.0 * PI).sqrt()
+}
+
+fn normal_cdf(z: f64) -> f64 {
+    0.5 * erfc(-z / core::f64::consts::SQRT_2)
+}
+
+/// Complementary error function, relative error < 1.2·10⁻⁷ (the Chebyshev
+/// fit of Numerical Recipes' `erfcc`); plenty for a bound.
+fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let r = t * poly.exp();
+    if x >= 0.0 {
+        r
+    } else {
+        2.0 - r
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn censored_information_limits_and_a_known_value() {
+        assert!((censored_sample_information(0.0, 1.0, 0.05) - 1.0).abs() < 1e-9);
+        assert!(censored_sample_information(2.0, 1.0, 0.05) < 1e-12);
+        assert!(censored_sample_information(-2.0, 1.0, 0.05) < 1e-12);
+        // At the clip level: 1/2 + φ(0)²/(1/2) = 1/2 + 1/π.
+        let at = censored_sample_information(1.0, 1.0, 0.05);
+        assert!((at - (0.5 + 1.0 / PI)).abs() < 1e-6, "{at}");
+        assert_eq!(censored_sample_information(3.0, f64::INFINITY, 0.05), 1.0);
+    }
+
+    #[test]
+    fn clipped_bound_without_clipping_is_the_plain_bound_and_grows_with_it() {
+        let wf = Waveform::default().with_ramps(100e-6);
+        let plain = range_std_m(&wf, 40_000.0, 20.0, 1500.0);
+        let unclipped = clipped_range_std_m(&wf, 40_000.0, 20.0, 2.0, f64::INFINITY, 1500.0);
+        assert!(
+            (unclipped / plain - 1.0).abs() < 1e-3,
+            "{unclipped} vs {plain}"
+        );
+        // 2 × full scale, clipped at 0.9999: about 1.3× the plain bound.
+        let clipped = clipped_range_std_m(&wf, 40_000.0, 20.0, 2.0, 0.9999, 1500.0);
+        assert!(clipped > 1.15 * plain && clipped < 1.6 * plain, "{clipped}");
+        assert!(
+            clipped_range_std_m(&Waveform::default(), 40_000.0, 20.0, 2.0, 0.9999, 1500.0)
+                .is_infinite()
+        );
+    }
 
     #[test]
     fn short_ramps_give_the_issue_figures() {

@@ -28,8 +28,9 @@
 //!    arrival before the previous window's arrival + pulse + `echo_guard_s`).
 //!
 //! The first candidate in time that survives is the arrival: the direct
-//! path, even when an echo is stronger. Clipped samples are left out of the
-//! fit; samples far off the fit (impulsive noise) are left out of a refit.
+//! path, even when an echo is stronger. Clipped samples stay in the fit
+//! (see `Decider::load`); samples far off the fit (impulsive noise) are
+//! left out of a refit.
 
 use super::coarse::Coarse;
 use super::config::RangingConfig;
@@ -342,6 +343,10 @@ impl Decider {
             // Clipped samples stay in the fit: a saturated carrier keeps
             // its phase and its edges, and leaving them out can leave too
             // few samples (the shape allowance grows instead, see `check`).
+            // Measured at 2 × full scale (`examples/ranging_clipped_diag.rs`):
+            // the delay is then at the censored-data CRB; leaving them out
+            // of a final refit (1.5–2× the RMSE) or a censored active-set
+            // refit (1.1–1.4×) did worse.
             self.w.push(1.0);
         }
     }
