@@ -1,6 +1,9 @@
 //! Throughput of the ranging core's push path: 3 channels at 40 kHz, one
 //! second of signal (5 pings at 20 dB, 1 ms tone) per iteration, reported
 //! as samples per second (all channels); × real time = samples/s ÷ 120 000.
+//! Before criterion, a CPU-time report runs the same push path on pings and
+//! on noise alone (the worst case: every window misses on all channels and
+//! runs the combined three-channel scan).
 //! The naive oracle (whole capture, textbook correlation) runs beside it.
 
 use criterion::{criterion_group, BenchmarkId, Criterion, Throughput};
@@ -8,13 +11,13 @@ use std::hint::black_box;
 use tracking_buoy::ranging::{naive, DetectionConfig, DetectorChoice, RangingConfig, RangingCore};
 use tracking_buoy::rng::Rng;
 
-fn capture(cfg: &RangingConfig, seconds: f64) -> [Vec<f32>; 3] {
+fn capture(cfg: &RangingConfig, seconds: f64, pings: bool) -> [Vec<f32>; 3] {
     let fs = cfg.sample_rate_hz;
     let n = (seconds * fs) as usize;
     let mut rng = Rng::new(3);
     let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
-    let amp = 0.1;
-    let noise = amp / (2.0f64 * 100.0).sqrt();
+    let amp = if pings { 0.1 } else { 0.0 };
+    let noise = 0.1 / (2.0f64 * 100.0).sqrt();
     for (ch, x) in out.iter_mut().enumerate() {
         for (i, v) in x.iter_mut().enumerate() {
             let t = i as f64 / fs;
@@ -42,7 +45,7 @@ fn bench(c: &mut Criterion) {
             },
             ..RangingConfig::default()
         };
-        let x = capture(&cfg, seconds);
+        let x = capture(&cfg, seconds, true);
         let inter: Vec<f32> = (0..x[0].len())
             .flat_map(|i| [x[0][i], x[1][i], x[2][i]])
             .collect();
@@ -97,9 +100,14 @@ fn thread_cpu_s() -> Option<f64> {
 
 /// Throughput by CPU time as well as wall time: on a shared machine the wall
 /// clock also counts time the scheduler gave to other processes.
-fn cpu_time_report() {
+fn cpu_time_report(pings: bool) {
     let cfg = RangingConfig::default();
-    let x = capture(&cfg, 1.0);
+    let x = capture(&cfg, 1.0, pings);
+    let what = if pings {
+        "5 pings at 20 dB"
+    } else {
+        "noise only: every window misses on all channels and runs the combined scan"
+    };
     let mut core = RangingCore::new(cfg).unwrap();
     let iters = 2000;
     let (w0, c0) = (std::time::Instant::now(), thread_cpu_s());
@@ -117,7 +125,7 @@ fn cpu_time_report() {
     let wall = w0.elapsed().as_secs_f64();
     let samples = (iters * 3 * x[0].len()) as f64;
     println!(
-        "ranging_push planar_f32 quadrature, {iters} × 1 s of 3 × 40 kHz ({n} detections): wall {:.0} M samples/s = {:.0}x real time",
+        "ranging_push planar_f32 quadrature, {iters} × 1 s of 3 × 40 kHz, {what} ({n} detections): wall {:.0} M samples/s = {:.0}x real time",
         samples / wall / 1e6,
         iters as f64 / wall
     );
@@ -134,7 +142,8 @@ fn cpu_time_report() {
 criterion_group!(benches, bench);
 
 fn main() {
-    cpu_time_report();
+    cpu_time_report(true);
+    cpu_time_report(false);
     benches();
     Criterion::default().configure_from_args().final_summary();
 }

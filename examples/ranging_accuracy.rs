@@ -284,6 +284,111 @@ fn white_pings(n: usize, amp: f64, rng: &mut Rng) -> (Vec<Ping>, Vec<[Option<f64
     (pings, truth)
 }
 
+/// Exact maximum-likelihood RMSE of the arrival, m, by Monte Carlo: one
+/// pulse in white noise, unknown amplitude and phase, the arrival searched
+/// over ±0.5 ms around the truth (as if detection had found it) on a
+/// 0.25-sample grid, then refined by golden section. What the best possible
+/// estimator achieves where the CRB is not attainable (the threshold region).
+fn ml_oracle_rmse_m(wf: Waveform, snr_db: f64, trials: usize, seed: u64) -> f64 {
+    let mut rng = Rng::new(seed);
+    let amp = 1.0;
+    let sigma = amp / (2.0 * 10f64.powf(snr_db / 10.0)).sqrt();
+    let half = 0.5e-3 * FS;
+    let lead = (half + 4.0) as usize;
+    let n = lead + (wf.duration_s * FS).ceil() as usize + lead;
+    let mut x = vec![0.0; n];
+    // Energy of the LS projection on the pulse at delay `d` samples.
+    let energy = |x: &[f64], d: f64| -> f64 {
+        let (mut uu, mut uv, mut vv, mut xu, mut xv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (i, &xi) in x.iter().enumerate() {
+            let t = (i as f64 - d) / FS;
+            if t < 0.0 || t > wf.duration_s {
+                continue;
+            }
+            let u = wf.value_at(t, 0.0);
+            let v = wf.value_at(t, 0.5 * PI);
+            uu += u * u;
+            uv += u * v;
+            vv += v * v;
+            xu += xi * u;
+            xv += xi * v;
+        }
+        let det = uu * vv - uv * uv;
+        if det <= 0.0 {
+            return 0.0;
+        }
+        (vv * xu * xu - 2.0 * uv * xu * xv + uu * xv * xv) / det
+    };
+    let mut sq = 0.0;
+    for _ in 0..trials {
+        let d0 = lead as f64 + rng.uniform_in(-0.5, 0.5);
+        let phi = rng.uniform_in(-PI, PI);
+        for (i, v) in x.iter_mut().enumerate() {
+            let t = (i as f64 - d0) / FS;
+            let s = if (0.0..=wf.duration_s).contains(&t) {
+                amp * wf.value_at(t, phi)
+            } else {
+                0.0
+            };
+            *v = s + sigma * rng.gaussian();
+        }
+        let (mut best, mut best_e) = (d0, f64::NEG_INFINITY);
+        let mut d = d0 - half;
+        while d <= d0 + half {
+            let e = energy(&x, d);
+            if e > best_e {
+                best = d;
+                best_e = e;
+            }
+            d += 0.25;
+        }
+        let (mut lo, mut hi) = (best - 0.25, best + 0.25);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..30 {
+            let (a, b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+            if energy(&x, a) > energy(&x, b) {
+                hi = b;
+            } else {
+                lo = a;
+            }
+        }
+        let err_m = (0.5 * (lo + hi) - d0) / FS * C;
+        sq += err_m * err_m;
+    }
+    (sq / trials as f64).sqrt()
+}
+
+/// Low-SNR rows beside the exact ML estimator: where the CRB is not
+/// attainable, the ML RMSE is the physical reference.
+fn ml_table(rows: &[(Waveform, &str, f64, f64, f64)]) {
+    if rows.is_empty() {
+        return;
+    }
+    println!();
+    println!("Low SNR beside the exact maximum-likelihood estimator (400 trials, arrival known to ±0.5 ms):");
+    println!(
+        "{:<34} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "case", "ours cm", "ML cm", "ours/ML", "CRB cm", "ML/CRB"
+    );
+    for &(wf, label, snr_db, ours, rate) in rows {
+        let ml = ml_oracle_rmse_m(wf, snr_db, 400, 90 + snr_db as u64);
+        let bound = crb::range_std_m(&wf, FS, snr_db, C);
+        let ours_txt = if rate > 0.0 {
+            format!("{:8.2}", ours * 100.0)
+        } else {
+            format!("{:>8}", "-")
+        };
+        println!(
+            "{:<34} {ours_txt} {:8.2} {:8.2} {:8.2} {:8.2}",
+            format!("synth white {label} {snr_db:+.0} dB"),
+            ml * 100.0,
+            ours / ml,
+            bound * 100.0,
+            ml / bound
+        );
+    }
+}
+
 fn header() {
     println!(
         "{:<34} {:>8} {:>8} {:>8} {:>8} {:>5} {:>8} {:>6} {:>6}",
@@ -367,6 +472,7 @@ fn synth_section(failures: &mut Vec<String>) {
     println!("Synthesizer (tracking_buoy::synth) captures, 20 s = 100 pings × 3 channels per row.");
     println!("White noise: UUV ≈ 100 m, drifting 0.36 m/s so the sub-sample offset varies.");
     header();
+    let mut low_snr = vec![];
     for (wf, label) in [
         (ramped, "1 ms ramped"),
         (long, "2 ms ramped"),
@@ -391,6 +497,9 @@ fn synth_section(failures: &mut Vec<String>) {
             let st = synth_stats(cfg, seconds, false);
             let bound = crb::range_std_m(&wf, FS, snr_db, C);
             st.row(&name, bound);
+            if label != "1 ms rect" && snr_db <= 6.0 {
+                low_snr.push((wf, label, snr_db, st.rmse(), st.rate()));
+            }
             let need_all = (label == "1 ms ramped" && snr_db >= 3.0)
                 || (label == "2 ms ramped" && snr_db >= 0.0)
                 || label == "1 ms rect";
@@ -409,6 +518,7 @@ fn synth_section(failures: &mut Vec<String>) {
             }
         }
     }
+    ml_table(&low_snr);
     println!();
     println!("Scenario presets of tracking_buoy::synth (default 1 ms rectangular tone; \"ramped\" = 100 µs ramps):");
     header();
@@ -614,6 +724,7 @@ fn stress_config(wf: Waveform) -> RangingConfig {
         ..RangingConfig::default()
     };
     cfg.detection.max_jump_m = 0.0;
+    cfg.detection.combine_channels = std::env::var_os("NO_COMBINE").is_none();
     cfg
 }
 
@@ -848,6 +959,40 @@ fn scenarios(failures: &mut Vec<String>) {
                 "dropped + bursts {label}: {} invented, {} outliers",
                 st.invented, st.outliers
             ));
+        }
+    }
+
+    // No ping at all, 1000 windows (200 s): white noise, then harbour noise
+    // (ship noise and 40 shrimp clicks/s, as in the harbour row). Every fix
+    // is invented; the three-channel combined scan runs in every window.
+    for (label, clicks_per_s, ship_rms) in [("white", 0.0, 0.0), ("harbour", 40.0, 0.02)] {
+        for (wf, wl) in [(rect, "rect"), (ramped, "ramped")] {
+            let windows = 1000;
+            let pings = vec![Ping::default(); windows];
+            let truth = vec![[None; 3]; windows];
+            let sc = Scenario {
+                wf,
+                noise_rms: 0.004,
+                clicks_per_s,
+                click_peak: [0.05, 0.8],
+                ship_rms,
+                gain: 1.0,
+                int16: false,
+            };
+            let st = scenario_row(
+                &format!("noise only, {label}, {wl} (1000 w.)"),
+                &sc,
+                &pings,
+                &truth,
+                71 + clicks_per_s as u64,
+                f64::NAN,
+            );
+            if st.invented > 0 {
+                failures.push(format!(
+                    "noise only {label} {wl}: {} invented fixes in {windows} windows",
+                    st.invented
+                ));
+            }
         }
     }
 

@@ -17,17 +17,27 @@
 //!   `combined_threshold_db` every channel is decided again at
 //!   `confirm_threshold_db` inside a band around the crossing's peak; the
 //!   crossing counts only if at least two channels confirm it with
-//!   consistent ranges. Otherwise the next crossing is tried.
+//!   consistent ranges and their fits themselves carry the combined
+//!   threshold (the summed pulse energy over noise of the confirmed fits:
+//!   a crossing made by clicks, whose samples the fits leave out, confirmed
+//!   by noise fits does not). Otherwise the next crossing is tried.
 //!
 //! Every arrival found this way passed the same exact fit and shape checks
 //! as any other and is flagged `Marginal`. Work is bounded: `3·(2D+1)`
-//! operations per coarse lag of the window, and at most `max_candidates`
-//! crossings, only in windows where a channel missed the ping.
+//! operations per coarse lag of the window, and at most 8 crossings, only in windows where a channel missed the ping.
 
 use super::config::RangingConfig;
 use super::consistency;
 use super::decide::{Band, Decider, View, Window};
 use super::record::{ArrivalQuality, PingRecord, CHANNELS};
+
+/// Most crossings of the combined statistic tried per window (each costs
+/// three restricted decisions).
+const MAX_CROSSINGS: usize = 8;
+
+/// Largest level difference between a ping's arrivals on the three
+/// hydrophones that combining accepts, dB.
+const MAX_LEVEL_SPREAD_DB: f32 = 10.0;
 
 /// The combined statistic's scratch and constants (sized once).
 #[derive(Debug)]
@@ -59,23 +69,40 @@ impl Combiner {
             // length; at least 3 steps.
             margin: (decider.pulse_samples() / (4 * step)).max(3),
             ratio: 10f32.powf(d.combined_threshold_db / 10.0),
-            max_crossings: d.max_candidates,
+            max_crossings: d.max_candidates.min(MAX_CROSSINGS),
             enabled: d.combine_channels,
         }
     }
 
-    /// Fills `sum` with `S` over the window's lags.
-    fn fill(&mut self, decider: &mut Decider, views: &[View; CHANNELS], w: &Window) -> i64 {
+    /// Fills `sum` with `S` over the window's lags and returns the first
+    /// lag, or `None` when no lag can reach the threshold (the sum of the
+    /// channels' window maxima is below it: most noise-only windows stop
+    /// here, after one pass over the coarse outputs).
+    fn fill(&mut self, decider: &mut Decider, views: &[View; CHANNELS], w: &Window) -> Option<i64> {
         let (qa, qb) = decider.lag_range(w);
         let n = ((qb - qa).max(0) as usize).min(self.sum.capacity());
-        self.sum.clear();
-        self.sum.resize(n, 0.0);
-        for v in views {
+        let mut inv = [0.0f32; CHANNELS];
+        let mut bound = 0.0f32;
+        for (ch, v) in views.iter().enumerate() {
             let noise = decider.coarse_noise(v, qa, qb);
             if !noise.is_finite() {
                 continue;
             }
-            let inv = (1.0 / noise) as f32;
+            inv[ch] = (1.0 / noise) as f32;
+            let peak = (qa - self.reach..qb + self.reach)
+                .map(|q| v.coarse_at(q))
+                .fold(0.0f32, f32::max);
+            bound += peak * inv[ch];
+        }
+        if bound.is_nan() || bound < self.ratio {
+            return None;
+        }
+        self.sum.clear();
+        self.sum.resize(n, 0.0);
+        for (v, &inv) in views.iter().zip(&inv) {
+            if inv == 0.0 {
+                continue;
+            }
             for (i, s) in self.sum.iter_mut().enumerate() {
                 let q = qa + i as i64;
                 let mut m = 0.0f32;
@@ -85,7 +112,7 @@ impl Combiner {
                 *s += m * inv;
             }
         }
-        qa
+        Some(qa)
     }
 
     /// The first crossing of the threshold at or after index `from`:
@@ -111,6 +138,16 @@ impl Combiner {
         Some((i, band))
     }
 
+    /// What the fits of `rec` explain together, in units of one channel's
+    /// coarse noise mean (compared with the combined threshold).
+    fn evidence(&self, decider: &Decider, rec: &PingRecord) -> f64 {
+        rec.channels
+            .iter()
+            .flatten()
+            .map(|a| decider.evidence(a.snr_db))
+            .sum()
+    }
+
     /// Fills in the channels of `rec` that missed the ping (see the module
     /// docs). `prev[ch]` is each channel's previous arrival (late-echo guard).
     pub fn complete(
@@ -129,6 +166,12 @@ impl Combiner {
         let confirm = |decider: &mut Decider, ch: usize, band: Band| {
             decider.decide(&views[ch], w, prev[ch], Some(band))
         };
+        let lone_doubtful = detected == 1
+            && rec
+                .channels
+                .iter()
+                .flatten()
+                .all(|a| a.quality == ArrivalQuality::Marginal);
         if detected > 0 {
             let (lo_s, hi_s) = consistency::band_s(rec, (1 << CHANNELS) - 1, config);
             let band = Band {
@@ -136,25 +179,29 @@ impl Combiner {
                 hi_s,
                 confirm: true,
             };
+            let mut found = *rec;
             for ch in 0..CHANNELS {
-                if rec.channels[ch].is_none() {
-                    rec.channels[ch] = confirm(decider, ch, band);
+                if found.channels[ch].is_none() {
+                    found.channels[ch] = confirm(decider, ch, band);
                 }
             }
-            // A lone doubtful arrival no other channel confirms may be a
-            // click or a noise peak ahead of a ping the channels missed:
-            // the combined scan decides, the lone arrival stays otherwise.
-            let lone = rec.detected_count() == 1
-                && rec
-                    .channels
-                    .iter()
-                    .flatten()
-                    .all(|a| a.quality == ArrivalQuality::Marginal);
-            if !lone {
+            level_check(&mut found, rec, true);
+            // A lone doubtful arrival and its confirmations must together
+            // carry the combined threshold, like a combined-scan result.
+            let carried = !lone_doubtful || self.evidence(decider, &found) >= self.ratio as f64;
+            if !lone_doubtful || (found.detected_count() > 1 && carried) {
+                *rec = found;
                 return;
             }
+            // A lone doubtful arrival no other channel hears, even at the
+            // confirm threshold, 0.6 m away: a click or a noise peak, maybe
+            // ahead of a ping all three missed. The combined scan decides;
+            // if it finds nothing the ping is reported missing.
+            rec.channels = [None; CHANNELS];
         }
-        let qa = self.fill(decider, views, w);
+        let Some(qa) = self.fill(decider, views, w) else {
+            return;
+        };
         let step = decider.step();
         let fs = config.sample_rate_hz;
         let mut from = 0;
@@ -178,13 +225,41 @@ impl Combiner {
                     };
                     confirm(decider, ch, b)
                 });
-                if trial.detected_count() >= 2 {
+                let strongest = trial;
+                level_check(&mut trial, &strongest, false);
+                let evidence = self.evidence(decider, &trial);
+                if trial.detected_count() >= 2 && evidence >= self.ratio as f64 {
                     *rec = trial;
                     return;
                 }
             }
             // Past this crossing's peak and the band it opened.
             from = peak + (self.reach + self.margin) as usize + 1;
+        }
+    }
+}
+
+/// Drops arrivals of `rec` more than `MAX_LEVEL_SPREAD_DB` below the
+/// strongest arrival of `reference`: hydrophones 0.6 m apart hear one ping
+/// at nearly the same level (spreading differs by < 0.1 dB beyond 10 m), so
+/// a confirmation that weak beside a strong fit is a noise peak in the band
+/// (measured in harbour noise: clicks fitted on one channel, noise
+/// "confirming" them 12–16 dB below).
+/// With `only_new`, arrivals `reference` already had are kept whatever
+/// their level.
+fn level_check(rec: &mut PingRecord, reference: &PingRecord, only_new: bool) {
+    let strongest = reference
+        .channels
+        .iter()
+        .flatten()
+        .map(|a| a.snr_db)
+        .fold(f32::NEG_INFINITY, f32::max);
+    for (slot, had) in rec.channels.iter_mut().zip(reference.channels) {
+        if only_new && had.is_some() {
+            continue;
+        }
+        if slot.is_some_and(|a| a.snr_db < strongest - MAX_LEVEL_SPREAD_DB) {
+            *slot = None;
         }
     }
 }

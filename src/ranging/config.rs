@@ -122,7 +122,7 @@ impl Default for DetectionConfig {
             max_jump_m: 5.0,
             combine_channels: true,
             combined_threshold_db: 15.0,
-            confirm_threshold_db: 7.0,
+            confirm_threshold_db: 8.0,
         }
     }
 }

@@ -167,6 +167,8 @@ pub(crate) struct Decider {
     /// The threshold ratio of the decision in progress (`thr_ratio` or
     /// `confirm_ratio`).
     active_ratio: f64,
+    /// The decision in progress confirms inside a band.
+    confirming: bool,
     tol: f64,
     max_candidates: usize,
     clip: f32,
@@ -254,6 +256,7 @@ impl Decider {
             thr_ratio: 10f64.powf(d.threshold_db as f64 / 10.0),
             confirm_ratio: 10f64.powf(d.confirm_threshold_db as f64 / 10.0),
             active_ratio: 10f64.powf(d.threshold_db as f64 / 10.0),
+            confirming: false,
             tol: d.shape_tolerance as f64,
             max_candidates: d.max_candidates,
             clip: d.clip_level,
@@ -561,9 +564,21 @@ impl Decider {
     }
 
     /// Strong enough to be a detection on its own?
+    ///
+    /// A candidate found on its own must explain half the detection
+    /// threshold; one confirmed inside a band the whole confirm threshold
+    /// (the band's other lags are noise it competed with).
     fn strong_enough(&self, amp: f64, sigma2: f64) -> bool {
         let snr = amp * amp / (2.0 * sigma2);
-        snr * self.model.len_samples / 2.0 >= 0.5 * self.active_ratio
+        let share = if self.confirming { 1.0 } else { 0.5 };
+        snr * self.model.len_samples / 2.0 >= share * self.active_ratio
+    }
+
+    /// The pulse energy over the noise variance per sample of an arrival
+    /// with this SNR (dB): what its fit explains, in the units of the coarse
+    /// power over its noise mean.
+    pub fn evidence(&self, snr_db: f32) -> f64 {
+        10f64.powf(snr_db as f64 / 10.0) * self.model.len_samples / 2.0
     }
 
     /// Decides the arrival of one channel in one window.
@@ -614,6 +629,7 @@ impl Decider {
         } else {
             self.thr_ratio
         };
+        self.confirming = confirm;
         let noise = self.coarse_noise(v, qa, qb);
         let thr = noise * self.active_ratio;
         // The raw-sample noise is only needed once a candidate exists.
@@ -680,7 +696,12 @@ impl Decider {
                     // hardly shows in the matched filter: look just before
                     // the accepted arrival for an earlier onset.
                     let from = (earliest_s * fs).ceil().max((w.n0) as f64);
-                    if let Some(e) = self.earlier_onset(v, acc.tau, from, sigma2) {
+                    let onset = if confirm {
+                        None
+                    } else {
+                        self.earlier_onset(v, acc.tau, from, sigma2)
+                    };
+                    if let Some(e) = onset {
                         let es = e.tau / fs;
                         if es >= earliest_s && es < arrival_s {
                             return Some(self.report(e, es, w, sigma2));
@@ -694,7 +715,7 @@ impl Decider {
         // Restricted to a narrow band by the other channels: the band may
         // hold a direct path too cancelled by its echo for the matched
         // filter; look for an onset of carrier energy inside it.
-        if let Some((lo, hi)) = restrict {
+        if let Some((lo, hi)) = restrict.filter(|_| !confirm) {
             if sigma2.is_nan() {
                 sigma2 = self.raw_noise(v, w);
             }
@@ -929,7 +950,10 @@ impl Decider {
             }
             return None;
         }
-        if !self.two_path {
+        // A confirmation looks for a weak pulse: too weak for the two-path
+        // fit (`two_path_min_snr_db`), and each two-path search costs dozens
+        // of solves.
+        if !self.two_path || self.confirming {
             return None;
         }
         // 2. Direct path overlapped by an echo: onset, then a two-path fit.
