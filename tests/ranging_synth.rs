@@ -273,3 +273,58 @@ fn shallow_multipath_rect_direct_path_not_the_bottom_echo() {
     assert_eq!((missed, invented), (0, 0));
     assert!(errs.iter().all(|&e| e < 0.2), "{errs:?}");
 }
+
+/// A 2 ms pulse at −3 dB: one channel alone detects under half of the pings
+/// (coarse power ~16 dB over noise against a 13 dB threshold, anywhere in
+/// 200 ms); combining the three channels finds nearly all of them.
+#[test]
+fn weak_pings_are_found_by_combining_the_three_channels() {
+    let wf = Waveform::tone(10_000.0, 2e-3).with_ramps(100e-6);
+    let mut cfg = Scenario::White
+        .config(&ScenarioParams {
+            seed: 4,
+            snr_db: Some(-3.0),
+            ..ScenarioParams::default()
+        })
+        .unwrap();
+    cfg.waveform = wf;
+    cfg.beacon.velocity_ned_m_per_s = [0.3, 0.2, 0.0];
+    let detected = |combine: bool| {
+        let mut synth = CaptureSynth::new(cfg).unwrap();
+        let mut rcfg = ranging_config(&cfg);
+        rcfg.detection.combine_channels = combine;
+        let mut core = RangingCore::new(rcfg).unwrap();
+        let n = frames_for(10.0, cfg.sample_rate_hz) as usize;
+        let mut x = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
+        let mut truth = vec![];
+        let [a, b, c] = &mut x;
+        synth.render(a, b, c, &mut |t| truth.push(*t)).unwrap();
+        let mut recs = vec![];
+        core.push_planar_f32(&x[0], &x[1], &x[2], &mut |r| recs.push(*r))
+            .unwrap();
+        let (errs, missed, invented) = score(&recs, &truth);
+        assert_eq!(invented, 0);
+        // Near the physical limit, not wildly off: the exact ML RMSE at
+        // −3 dB is 17 cm (`ranging_accuracy`'s low-SNR table).
+        assert!(rms(&errs) < 0.4, "RMSE {} m", rms(&errs));
+        errs.len() as f64 / (errs.len() + missed) as f64
+    };
+    let (alone, combined) = (detected(false), detected(true));
+    assert!(alone < 0.6, "one channel alone: {alone}");
+    assert!(combined > 0.95, "combined: {combined}");
+}
+
+/// Harbour noise (ship noise and snapping shrimp) with the beacon silent:
+/// every window misses on all channels, so the combined scan runs in each
+/// and the clicks make it cross; no fix may come of it. (The accuracy
+/// report's "noise only, harbour" rows run 1000 windows of louder clicks.)
+#[test]
+fn harbour_noise_alone_gives_no_fix() {
+    let mut cfg = preset(Scenario::Harbour, 8, Waveform::default());
+    cfg.dropouts.drop_probability = 1.0;
+    let (recs, truth) = run(cfg, 20.0, 8192, false);
+    assert_eq!(recs.len(), 99);
+    assert!(truth.iter().all(|t| !t.emitted));
+    let (_, _, invented) = score(&recs, &truth);
+    assert_eq!(invented, 0);
+}
