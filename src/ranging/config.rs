@@ -121,7 +121,7 @@ impl Default for DetectionConfig {
             consistency_tolerance_m: 0.15,
             max_jump_m: 5.0,
             combine_channels: true,
-            combined_threshold_db: 15.0,
+            combined_threshold_db: 14.5,
             confirm_threshold_db: 8.0,
         }
     }
