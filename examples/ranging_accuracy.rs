@@ -247,15 +247,33 @@ impl Stats {
         } else {
             "  n/a".into()
         };
+        // No fix at all (a noise-only row): no error statistics to print.
+        let cm = |v: f64| {
+            if self.errors.is_empty() {
+                format!("{:>8}", "-")
+            } else {
+                format!("{:8.2}", v * 100.0)
+            }
+        };
+        let (crb, ratio) = if self.errors.is_empty() {
+            (format!("{:>8}", "-"), format!("{:>5}", "-"))
+        } else {
+            (crb, ratio)
+        };
+        let detect = if self.expected == 0 {
+            format!("{:>8}", "-")
+        } else {
+            format!("{:>7.1}%", self.rate() * 100.0)
+        };
         println!(
-            "{:<34} {:>8.2} {:>8.2} {:>8.2} {} {} {:>7.1}% {:>6} {:>6}",
+            "{:<34} {} {} {} {} {} {} {:>6} {:>6}",
             name,
-            self.rmse() * 100.0,
-            self.pct(0.95) * 100.0,
-            self.max() * 100.0,
+            cm(self.rmse()),
+            cm(self.pct(0.95)),
+            cm(self.max()),
             crb,
             ratio,
-            self.rate() * 100.0,
+            detect,
             self.outliers,
             self.invented
         );
