@@ -148,6 +148,25 @@ impl Combiner {
             .sum()
     }
 
+    /// A ping whose every arrival is doubtful (`Marginal`) is a combined
+    /// detection in all but name: its fits together must carry the combined
+    /// threshold, or it is reported missing. (Two channels each just above
+    /// their own threshold on the same click, at −3 dB, were the measured
+    /// case.)
+    pub fn vet(&self, rec: &mut PingRecord, decider: &Decider) {
+        if !self.enabled || rec.detected_count() == 0 {
+            return;
+        }
+        let doubtful = rec
+            .channels
+            .iter()
+            .flatten()
+            .all(|a| a.quality == ArrivalQuality::Marginal);
+        if doubtful && self.evidence(decider, rec) < self.ratio as f64 {
+            rec.channels = [None; CHANNELS];
+        }
+    }
+
     /// Fills in the channels of `rec` that missed the ping (see the module
     /// docs). `prev[ch]` is each channel's previous arrival (late-echo guard).
     pub fn complete(

@@ -1154,14 +1154,13 @@ impl Decider {
         let limit = self.outlier_k * sigma2.sqrt() + fit.amp[0];
         let mut idx = [0usize; 64];
         let mut count = 0;
-        let reg = Region {
-            y: &self.y[a..b],
-            w: &self.w[a..b],
-            n0: 0,
-            carrier_offset: a as f64,
-            sn: &self.sn[a..b],
-            cn: &self.cn[a..b],
-        };
+        let reg = Region::new(
+            &self.y[a..b],
+            &self.w[a..b],
+            a as f64,
+            &self.sn[a..b],
+            &self.cn[a..b],
+        );
 
         for m in 0..b - a {
             let n = m as f64;
@@ -1204,13 +1203,12 @@ impl Decider {
     }
 
     fn sub_region(&self, a: usize, b: usize) -> Region<'_> {
-        Region {
-            y: &self.y[a..b],
-            w: &self.w[a..b],
-            n0: 0,
-            carrier_offset: a as f64,
-            sn: &self.sn[a..b],
-            cn: &self.cn[a..b],
-        }
+        Region::new(
+            &self.y[a..b],
+            &self.w[a..b],
+            a as f64,
+            &self.sn[a..b],
+            &self.cn[a..b],
+        )
     }
 }

@@ -27,25 +27,32 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::waveform::{Envelope, Modulation, Waveform};
+use core::cell::OnceCell;
 use core::f64::consts::PI;
 
-/// Terms of the low-frequency nuisance (Legendre polynomials of degree 0–3
-/// over the fit region): they absorb ship noise below a few hundred Hz,
-/// which is nearly orthogonal to the pulse.
-pub(crate) const TREND_TERMS: usize = 4;
+/// Terms of the low-frequency nuisance (Legendre polynomials of degree
+/// 0–7 over the fit region): they absorb ship noise (machinery tonals up to
+/// ≈ 2 kHz, cavitation below a few hundred Hz), which is nearly orthogonal
+/// to the pulse.
+pub(crate) const TREND_TERMS: usize = 8;
 /// Most basis functions of one fit: two paths × (sin, cos) + the nuisance.
 pub(crate) const MAX_BASIS: usize = 4 + TREND_TERMS;
 
-/// The nuisance basis at index `m` of a region of `len` samples.
+/// The nuisance basis at index `m` of a region of `len` samples: Legendre
+/// polynomials by their three-term recurrence.
 #[inline]
 pub(crate) fn trend(m: usize, len: usize) -> [f64; TREND_TERMS] {
     let x = 2.0 * (m as f64 + 0.5) / len.max(1) as f64 - 1.0;
-    [
-        1.0,
-        x,
-        0.5 * (3.0 * x * x - 1.0),
-        0.5 * x * (5.0 * x * x - 3.0),
-    ]
+    let mut p = [0.0; TREND_TERMS];
+    p[0] = 1.0;
+    if TREND_TERMS > 1 {
+        p[1] = x;
+    }
+    for n in 1..TREND_TERMS - 1 {
+        let nf = n as f64;
+        p[n + 1] = ((2.0 * nf + 1.0) * x * p[n] - nf * p[n - 1]) / (nf + 1.0);
+    }
+    p
 }
 
 /// The pulse as seen at one sample rate.
@@ -103,6 +110,70 @@ pub(crate) struct Region<'a> {
     pub carrier_offset: f64,
     pub sn: &'a [f64],
     pub cn: &'a [f64],
+    /// The nuisance's part of the normal equations, which no delay changes:
+    /// computed by the first fit with the nuisance, reused by the others
+    /// (a refinement solves dozens of delays on one region).
+    pub nuisance: OnceCell<NuisanceGram>,
+}
+
+impl<'a> Region<'a> {
+    pub fn new(
+        y: &'a [f64],
+        w: &'a [f64],
+        carrier_offset: f64,
+        sn: &'a [f64],
+        cn: &'a [f64],
+    ) -> Region<'a> {
+        Region {
+            y,
+            w,
+            n0: 0,
+            carrier_offset,
+            sn,
+            cn,
+            nuisance: OnceCell::new(),
+        }
+    }
+
+    fn nuisance(&self) -> &NuisanceGram {
+        self.nuisance.get_or_init(|| {
+            let mut n = NuisanceGram {
+                g: [[0.0; TREND_TERMS]; TREND_TERMS],
+                r: [0.0; TREND_TERMS],
+                yy: 0.0,
+                wsum: 0.0,
+            };
+            let len = self.y.len();
+            for m in 0..len {
+                let w = self.w[m];
+                if w == 0.0 {
+                    continue;
+                }
+                let t = trend(m, len);
+                let y = self.y[m];
+                n.yy += w * y * y;
+                n.wsum += w;
+                for i in 0..TREND_TERMS {
+                    let wt = w * t[i];
+                    n.r[i] += wt * y;
+                    for j in 0..=i {
+                        n.g[i][j] += wt * t[j];
+                    }
+                }
+            }
+            n
+        })
+    }
+}
+
+/// The nuisance block of a region's normal equations (lower triangle), its
+/// right-hand side, and the weighted data energy and sample count.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct NuisanceGram {
+    g: [[f64; TREND_TERMS]; TREND_TERMS],
+    r: [f64; TREND_TERMS],
+    yy: f64,
+    wsum: f64,
 }
 
 /// Result of one linear least-squares solve.
@@ -175,20 +246,55 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
     let mut wsum = 0.0;
     let mut b = [0.0f64; MAX_BASIS];
     let mut k = 0;
-    for m in 0..reg.y.len() {
-        let w = reg.w[m];
-        if w == 0.0 {
-            continue;
+    if trend {
+        // Only the paths' rows depend on the delays: the nuisance block
+        // comes from the region's cache.
+        let np = 2 * taus.len().min(2);
+        for m in 0..reg.y.len() {
+            let w = reg.w[m];
+            if w == 0.0 {
+                continue;
+            }
+            k = basis(model, reg, taus, true, m, &mut b);
+            let y = reg.y[m];
+            for i in 0..np {
+                let wb = w * b[i];
+                r[i] += wb * y;
+                for j in 0..=i {
+                    g[i][j] += wb * b[j];
+                }
+                for t in np..k {
+                    g[t][i] += wb * b[t];
+                }
+            }
         }
-        k = basis(model, reg, taus, trend, m, &mut b);
-        let y = reg.y[m];
-        yy += w * y * y;
-        wsum += w;
-        for i in 0..k {
-            let wb = w * b[i];
-            r[i] += wb * y;
-            for j in 0..=i {
-                g[i][j] += wb * b[j];
+        if k > 0 {
+            let nu = reg.nuisance();
+            for i in 0..TREND_TERMS {
+                r[np + i] = nu.r[i];
+                for j in 0..=i {
+                    g[np + i][np + j] = nu.g[i][j];
+                }
+            }
+            yy = nu.yy;
+            wsum = nu.wsum;
+        }
+    } else {
+        for m in 0..reg.y.len() {
+            let w = reg.w[m];
+            if w == 0.0 {
+                continue;
+            }
+            k = basis(model, reg, taus, false, m, &mut b);
+            let y = reg.y[m];
+            yy += w * y * y;
+            wsum += w;
+            for i in 0..k {
+                let wb = w * b[i];
+                r[i] += wb * y;
+                for j in 0..=i {
+                    g[i][j] += wb * b[j];
+                }
             }
         }
     }
@@ -407,14 +513,7 @@ mod tests {
             let w = vec![1.0; y.len()];
             let (mut sn, mut cn) = (vec![], vec![]);
             region_for(&model, &y, 0, &mut sn, &mut cn);
-            let reg = Region {
-                y: &y,
-                w: &w,
-                n0: 0,
-                carrier_offset: 0.0,
-                sn: &sn,
-                cn: &cn,
-            };
+            let reg = Region::new(&y, &w, 0.0, &sn, &cn);
             let (t, f) = refine(
                 &model,
                 &reg,
@@ -445,14 +544,7 @@ mod tests {
         let w = vec![1.0; y.len()];
         let (mut sn, mut cn) = (vec![], vec![]);
         region_for(&model, &y, 0, &mut sn, &mut cn);
-        let reg = Region {
-            y: &y,
-            w: &w,
-            n0: 0,
-            carrier_offset: 0.0,
-            sn: &sn,
-            cn: &cn,
-        };
+        let reg = Region::new(&y, &w, 0.0, &sn, &cn);
         let (t, f) = refine(&model, &reg, [0.0; 2], 1, 0, 19.0, 22.0);
         assert_eq!(t, 20.5);
         assert!(f.rss < 1e-12);

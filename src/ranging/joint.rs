@@ -5,7 +5,8 @@
 //! 1. Each channel is decided on its own (`decide`).
 //! 2. Cross-channel consistency (`consistency::enforce`, Eq. (1)–(3) of
 //!    Li et al. 2023 used to choose among candidates).
-//! 3. Channels that missed the ping are completed with the others' help
+//! 3. Channels that missed the ping are completed with the others' help,
+//!    and a ping heard only doubtfully is vetted as a combined detection
 //!    (`combine`).
 //! 4. The continuity gate (`consistency::gate`), then the channel memories.
 
@@ -46,6 +47,7 @@ pub(crate) fn decide_ping(
         plain(decider, &views[ch], w, prev[ch], lo_s, hi_s)
     });
     combiner.complete(&mut rec, decider, views, w, &prev, config);
+    combiner.vet(&mut rec, decider);
     consistency::gate(
         &mut rec,
         &memory.last_good,
