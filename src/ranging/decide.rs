@@ -34,7 +34,9 @@
 
 use super::coarse::Coarse;
 use super::config::RangingConfig;
-use super::fit::{lsq, refine, trend, wrap_pi, LsFit, PulseModel, Region, TREND_TERMS};
+use super::fit::{
+    lsq, refine, solve_normal, trend, wrap_pi, LsFit, PulseModel, Region, MAX_BASIS, TREND_TERMS,
+};
 use super::record::{ArrivalQuality, ChannelArrival};
 use core::f64::consts::{LN_2, PI};
 
@@ -53,6 +55,13 @@ const MAX_BURST_SHARE: f64 = 0.8;
 const BURST_RING: usize = 64;
 /// Shortest echo delay of the two-path model, samples (grid and refinement).
 const MIN_ECHO_DELAY_SAMPLES: f64 = 2.0;
+
+/// Least drop in residual, in units of σ², for which a two-path fit
+/// replaces an accepted single path whose residual is above the noise:
+/// the 1e-5 quantile of χ² with 4 degrees of freedom (the echo's complex
+/// amplitude and delay, and the direct start it moves), doubled for the
+/// hundreds of delay pairs the grid tries.
+const LR_MARGIN: f64 = 48.0;
 
 /// Standard-normal quantile of the shape checks' false-rejection rate
 /// (1e-5 per check: a true pulse fails one of the three noise tests about
@@ -204,7 +213,13 @@ pub(crate) struct Decider {
     seg_basis: Vec<[f64; TREND_TERMS]>,
     /// Clipped samples in the loaded region.
     clipped: usize,
+    /// Per-start sums of the two-path grid (see [`Decider::joint_grid`]).
+    grid_sums: Vec<[f64; GRID_SUMS]>,
 }
+
+/// Sums per integer path start of the two-path grid: `Σu²`, `Σuv`, `Σv²`,
+/// `Σuy`, `Σvy`, then `Σu·T_k`, `Σv·T_k` of the nuisance terms.
+const GRID_SUMS: usize = 5 + 2 * TREND_TERMS;
 
 /// A fitted candidate.
 struct Accepted {
@@ -282,6 +297,7 @@ impl Decider {
             absy: Vec::with_capacity(region_cap),
             seg_basis: orthonormal_trend(SEGMENT_LEN),
             clipped: 0,
+            grid_sums: Vec::with_capacity((2 * lead_len + max_delta + 4) as usize),
         }
     }
 
@@ -776,11 +792,20 @@ impl Decider {
             let strong = |a: &Accepted| a.fit.amp[0] * a.fit.amp[0] / 2.0 >= 4.0 * sigma2;
             if let Some(acc) = self.single(base, ti, sigma2, clipped, impulses) {
                 if strong(&acc) {
+                    if self.overlap_suspected(&acc, sigma2) {
+                        let on = self.onset_lag(base, t1 - 4, t1 + 4);
+                        if let Some(two) = self
+                            .double(base, on, sigma2, false, impulses, Some(acc.tau))
+                            .filter(|d| strong(d) && (d.tau - n as f64).abs() <= 12.0)
+                        {
+                            return Some(two);
+                        }
+                    }
                     return Some(acc);
                 }
             }
             let on = self.onset_lag(base, t1 - 4, t1 + 4);
-            if let Some(acc) = self.double(base, on, sigma2, clipped, impulses) {
+            if let Some(acc) = self.double(base, on, sigma2, clipped, impulses, None) {
                 if strong(&acc) && (acc.tau - n as f64).abs() <= 12.0 {
                     return Some(acc);
                 }
@@ -789,7 +814,7 @@ impl Decider {
             // leading-edge estimate a few samples late can trap it in a far
             // echo delay. The group itself holds the onset: start there too.
             if on != n {
-                if let Some(acc) = self.double(base, n, sigma2, clipped, impulses) {
+                if let Some(acc) = self.double(base, n, sigma2, clipped, impulses, None) {
                     if strong(&acc) && (acc.tau - n as f64).abs() <= 12.0 {
                         return Some(acc);
                     }
@@ -924,17 +949,33 @@ impl Decider {
         let ti = self.best_integer_lag(base, cq - 2 * s, top.max(cq) + 2 * s);
         if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0) {
             // (Clipping caps the coarse peak and the fitted energy alike.)
-            if clipped_any || self.effective_amp(&acc.fit) >= 0.5 * a_coarse {
-                return Some(acc);
+            if !(clipped_any || self.effective_amp(&acc.fit) >= 0.5 * a_coarse) {
+                return None;
             }
-            return None;
+            // A direct path and an echo a few samples behind it (inverted,
+            // adding to it where they overlap) pass as one stronger path a
+            // few samples late, within the shape tolerance: when the single
+            // path leaves more than noise, the two-path model decides.
+            if self.overlap_suspected(&acc, sigma2) {
+                let t1 = self.onset_lag(base, cq - self.ds - 2 * s, cq + self.ds + 2 * s);
+                if let Some(two) = self
+                    .double(base, t1, sigma2, false, impulses > 0, Some(acc.tau))
+                    .filter(|d| {
+                        self.effective_amp(&d.fit) >= 0.5 * a_coarse
+                            && d.fit.amp[0] >= 0.2 * a_coarse
+                    })
+                {
+                    return Some(two);
+                }
+            }
+            return Some(acc);
         }
         if !self.two_path {
             return None;
         }
         // 2. Direct path overlapped by an echo: onset, then a two-path fit.
         let t1 = self.onset_lag(base, cq - self.ds - 2 * s, cq + self.ds + 2 * s);
-        self.double(base, t1, sigma2, clipped_any, impulses > 0)
+        self.double(base, t1, sigma2, clipped_any, impulses > 0, None)
             .filter(|acc| {
                 self.effective_amp(&acc.fit) >= 0.5 * a_coarse && acc.fit.amp[0] >= 0.2 * a_coarse
             })
@@ -1002,6 +1043,13 @@ impl Decider {
         }
     }
 
+    /// The two-path fit (direct + one overlapping echo) from the onset `t1`.
+    ///
+    /// `versus`, when given, is an accepted single-path arrival (absolute
+    /// samples) whose residual was above the noise: the two-path fit is then
+    /// returned only if, on the same samples, it explains more than that
+    /// path at its delay by a likelihood-ratio margin (`LR_MARGIN` σ²) and
+    /// does not put the direct path more than a sample later.
     fn double(
         &mut self,
         base: i64,
@@ -1009,6 +1057,7 @@ impl Decider {
         sigma2: f64,
         clipped: bool,
         impulses: bool,
+        versus: Option<f64>,
     ) -> Option<Accepted> {
         // The onset can lock onto a strong overlap up to `lead_len` after
         // the true start: search the direct path's start over that span
@@ -1020,40 +1069,14 @@ impl Decider {
         if b <= a + 4 {
             return None;
         }
-        let r0 = (t1 - base - a as i64) as f64;
-        // Coordinate search: echo delay, then the direct start, then the
-        // delay again (a few dozen solves instead of the full grid).
-        let mut best = (r0, r0 + MIN_ECHO_DELAY_SAMPLES, LsFit::FAILED);
-        {
-            let reg = self.sub_region(a, b);
-            for pass in 0..3 {
-                let (r1, r2) = (best.0, best.1);
-                if pass == 1 {
-                    for s1 in -self.lead_len..=self.lead_len {
-                        let t = r0 + s1 as f64;
-                        if t + MIN_ECHO_DELAY_SAMPLES > r2 {
-                            break;
-                        }
-                        let f = lsq(&self.model, &reg, &[t, r2], true);
-                        if f.rss < best.2.rss {
-                            best = (t, r2, f);
-                        }
-                    }
-                } else {
-                    for d in MIN_ECHO_DELAY_SAMPLES as i64..=self.max_delta {
-                        let t2 = r1 + d as f64;
-                        if t2 > r0 + self.max_delta as f64 {
-                            break;
-                        }
-                        let f = lsq(&self.model, &reg, &[r1, t2], true);
-                        if f.rss < best.2.rss {
-                            best = (r1, t2, f);
-                        }
-                    }
-                }
-            }
-        }
-        if !best.2.rss.is_finite() {
+        let r0 = t1 - base - a as i64;
+        // Every (direct start, echo delay) pair on the integer grid: a
+        // coordinate search (delay, then start, then delay) starting from a
+        // late onset stops in a local minimum a few samples late when the
+        // echo nearly cancels or doubles the direct path.
+        let best = self.joint_grid(a, b, r0 - self.lead_len, r0 + self.lead_len);
+        let best = (best.0 as f64, best.1 as f64, best.2);
+        if !best.2.is_finite() {
             return None;
         }
         let (r1, r2) = (best.0, best.1);
@@ -1102,6 +1125,14 @@ impl Decider {
         // near-cancelling "echo" one burst-length later) fits about as well
         // as a true overlap: too weak to tell apart, so not accepted.
         let (eff, direct) = (self.effective_amp(&fit), fit.amp[0]);
+        if let Some(t_single) = versus {
+            let rel = t_single - (base + a as i64) as f64;
+            let reg = self.sub_region(a, b);
+            let one = lsq(&self.model, &reg, &[rel], true);
+            if !(fit.rss < one.rss - LR_MARGIN * sigma2 && tau <= rel + 1.0) {
+                return None;
+            }
+        }
         if direct * direct / (2.0 * sigma2) >= self.two_path_min_snr
             && self.check(a, b, &[tau, r2], &fit, sigma2, clipped)
             && self.strong_enough(fit.amp[0].min(eff), sigma2)
@@ -1116,6 +1147,148 @@ impl Decider {
             let _ = impulses;
             None
         }
+    }
+
+    /// The least-squares two-path fit of the loaded sub-region `[a, b)` at
+    /// every pair of integer starts: the direct path at `r1 ∈ [lo1, hi1]`,
+    /// the echo at `r1 + d`, `d ∈ [MIN_ECHO_DELAY_SAMPLES, max_delta]`
+    /// (region-relative samples). Returns the best `(r1, r2, rss)`
+    /// (`rss = ∞` if none solves).
+    ///
+    /// Each pair costs one 8 × 8 solve: the sums each path has with itself,
+    /// the samples and the nuisance are tabulated once per start, only the
+    /// cross-path sums (over the overlap) are accumulated per pair. The
+    /// basis `value_at(m − r, 0)`, `value_at(m − r, π/2)` spans the same plane
+    /// as `fit::lsq`'s, so the residual is the same.
+    fn joint_grid(&mut self, a: usize, b: usize, lo1: i64, hi1: i64) -> (i64, i64, f64) {
+        const FAIL: (i64, i64, f64) = (0, 0, f64::INFINITY);
+        let len = b.saturating_sub(a);
+        let ds = self.ds as usize;
+        let dmin = MIN_ECHO_DELAY_SAMPLES as i64;
+        let lo1 = lo1.max(0);
+        let hi_r = hi1 + self.max_delta;
+        if len < 8 || hi1 < lo1 || (hi_r - lo1 + 1) as usize > self.grid_sums.capacity() {
+            return FAIL;
+        }
+        let (y, w) = (&self.y[a..b], &self.w[a..b]);
+        // Sums over the region that do not depend on the paths.
+        let (mut yy, mut wsum) = (0.0, 0.0);
+        let mut tt = [[0.0f64; TREND_TERMS]; TREND_TERMS];
+        let mut ty = [0.0f64; TREND_TERMS];
+        for m in 0..len {
+            if w[m] == 0.0 {
+                continue;
+            }
+            let t = trend(m, len);
+            yy += w[m] * y[m] * y[m];
+            wsum += w[m];
+            for i in 0..TREND_TERMS {
+                ty[i] += w[m] * t[i] * y[m];
+                for j in 0..=i {
+                    tt[i][j] += w[m] * t[i] * t[j];
+                }
+            }
+        }
+        if wsum < (MAX_BASIS + 1) as f64 {
+            return FAIL;
+        }
+        self.grid_sums.clear();
+        for r in lo1..=hi_r {
+            let mut p = [0.0f64; GRID_SUMS];
+            for i in 0..ds {
+                let m = r as usize + i;
+                if m >= len {
+                    break;
+                }
+                let wm = w[m];
+                if wm == 0.0 {
+                    continue;
+                }
+                let (u, v) = (self.hu[i], self.hv[i]);
+                p[0] += wm * u * u;
+                p[1] += wm * u * v;
+                p[2] += wm * v * v;
+                p[3] += wm * u * y[m];
+                p[4] += wm * v * y[m];
+                let t = trend(m, len);
+                for k in 0..TREND_TERMS {
+                    p[5 + k] += wm * u * t[k];
+                    p[5 + TREND_TERMS + k] += wm * v * t[k];
+                }
+            }
+            self.grid_sums.push(p);
+        }
+        let mut best = FAIL;
+        let mut g = [[0.0f64; MAX_BASIS]; MAX_BASIS];
+        let mut rhs = [0.0f64; MAX_BASIS];
+        for i in 0..TREND_TERMS {
+            rhs[4 + i] = ty[i];
+            for j in 0..=i {
+                g[4 + i][4 + j] = tt[i][j];
+            }
+        }
+        for r1 in lo1..=hi1 {
+            let p1 = self.grid_sums[(r1 - lo1) as usize];
+            for d in dmin..=self.max_delta {
+                let r2 = r1 + d;
+                if r2 as usize >= len {
+                    break;
+                }
+                let p2 = self.grid_sums[(r2 - lo1) as usize];
+                // Cross sums over the overlap: direct index i, echo i − d.
+                let (mut cuu, mut cuv, mut cvu, mut cvv) = (0.0, 0.0, 0.0, 0.0);
+                for i in d as usize..ds {
+                    let m = r1 as usize + i;
+                    if m >= len {
+                        break;
+                    }
+                    let wm = w[m];
+                    let (u1, v1) = (self.hu[i], self.hv[i]);
+                    let (u2, v2) = (self.hu[i - d as usize], self.hv[i - d as usize]);
+                    cuu += wm * u1 * u2;
+                    cuv += wm * u1 * v2;
+                    cvu += wm * v1 * u2;
+                    cvv += wm * v1 * v2;
+                }
+                g[0][0] = p1[0];
+                g[1][0] = p1[1];
+                g[1][1] = p1[2];
+                g[2][0] = cuu;
+                g[2][1] = cvu;
+                g[2][2] = p2[0];
+                g[3][0] = cuv;
+                g[3][1] = cvv;
+                g[3][2] = p2[1];
+                g[3][3] = p2[2];
+                for k in 0..TREND_TERMS {
+                    g[4 + k][0] = p1[5 + k];
+                    g[4 + k][1] = p1[5 + TREND_TERMS + k];
+                    g[4 + k][2] = p2[5 + k];
+                    g[4 + k][3] = p2[5 + TREND_TERMS + k];
+                }
+                rhs[0] = p1[3];
+                rhs[1] = p1[4];
+                rhs[2] = p2[3];
+                rhs[3] = p2[4];
+                let Some(x) = solve_normal(&g, &rhs, MAX_BASIS) else {
+                    continue;
+                };
+                let explained: f64 = x.iter().zip(&rhs).map(|(a, b)| a * b).sum();
+                let rss = (yy - explained).max(0.0);
+                if rss < best.2 {
+                    best = (r1, r2, rss);
+                }
+            }
+        }
+        best
+    }
+
+    /// Whether an accepted single path left more than noise (its residual
+    /// above the 1e-5 χ² quantile, which a true lone pulse reaches once in
+    /// 100 000 fits): the cue to try the two-path model against it. Not for
+    /// clipped fits, whose mismatch is the saturation.
+    fn overlap_suspected(&self, acc: &Accepted, sigma2: f64) -> bool {
+        self.two_path && !acc.clipped && acc.fit.rss > sigma2 * chi2_upper(acc.fit.dof)
     }
 
     /// Masks samples of `[a, b)` whose residual exceeds k·σ + A/3.

@@ -195,44 +195,9 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
     if k == 0 {
         return LsFit::FAILED;
     }
-    // Cholesky G = L Lᵀ (lower triangle in place).
-    let mut l = [[0.0f64; MAX_BASIS]; MAX_BASIS];
-    let scale = (0..k).map(|i| g[i][i]).fold(0.0f64, f64::max);
-    if !(scale > 0.0 && scale.is_finite()) {
+    let Some(x) = solve_normal(&g, &r, k) else {
         return LsFit::FAILED;
-    }
-    for i in 0..k {
-        for j in 0..=i {
-            let mut s = g[i][j];
-            for p in 0..j {
-                s -= l[i][p] * l[j][p];
-            }
-            if i == j {
-                if s <= scale * 1e-10 {
-                    return LsFit::FAILED;
-                }
-                l[i][i] = s.sqrt();
-            } else {
-                l[i][j] = s / l[j][j];
-            }
-        }
-    }
-    let mut z = [0.0f64; MAX_BASIS];
-    for i in 0..k {
-        let mut s = r[i];
-        for p in 0..i {
-            s -= l[i][p] * z[p];
-        }
-        z[i] = s / l[i][i];
-    }
-    let mut x = [0.0f64; MAX_BASIS];
-    for i in (0..k).rev() {
-        let mut s = z[i];
-        for p in i + 1..k {
-            s -= l[p][i] * x[p];
-        }
-        x[i] = s / l[i][i];
-    }
+    };
     let explained: f64 = (0..k).map(|i| x[i] * r[i]).sum();
     let paths = taus.len().min(2);
     let np = 2 * paths;
@@ -263,6 +228,55 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
         phase,
         coef: x,
     }
+}
+
+/// Solves the normal equations `G x = r` of the first `k` basis functions
+/// (`G` symmetric, only its lower triangle read) by Cholesky; `None` when
+/// `G` is not numerically positive definite.
+pub(crate) fn solve_normal(
+    g: &[[f64; MAX_BASIS]; MAX_BASIS],
+    r: &[f64; MAX_BASIS],
+    k: usize,
+) -> Option<[f64; MAX_BASIS]> {
+    // Cholesky G = L Lᵀ (lower triangle).
+    let mut l = [[0.0f64; MAX_BASIS]; MAX_BASIS];
+    let scale = (0..k).map(|i| g[i][i]).fold(0.0f64, f64::max);
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    for i in 0..k {
+        for j in 0..=i {
+            let mut s = g[i][j];
+            for p in 0..j {
+                s -= l[i][p] * l[j][p];
+            }
+            if i == j {
+                if s <= scale * 1e-10 {
+                    return None;
+                }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    let mut z = [0.0f64; MAX_BASIS];
+    for i in 0..k {
+        let mut s = r[i];
+        for p in 0..i {
+            s -= l[i][p] * z[p];
+        }
+        z[i] = s / l[i][i];
+    }
+    let mut x = [0.0f64; MAX_BASIS];
+    for i in (0..k).rev() {
+        let mut s = z[i];
+        for p in i + 1..k {
+            s -= l[p][i] * x[p];
+        }
+        x[i] = s / l[i][i];
+    }
+    Some(x)
 }
 
 /// Wraps an angle to (−π, π].
