@@ -170,9 +170,6 @@ pub(crate) struct Decider {
     max_delta: i64,
     /// `BURST_S` in samples, 2 ..= `BURST_RING`.
     burst_len: usize,
-    /// Half a carrier period, whole samples (ceil): the spacing of a tone's
-    /// peaks.
-    half_period: usize,
     thr_ratio: f64,
     /// Candidate threshold inside a band the other channels point to.
     confirm_ratio: f64,
@@ -216,9 +213,6 @@ pub(crate) struct Decider {
     seg_basis: Vec<[f64; TREND_TERMS]>,
     /// Clipped samples in the loaded region.
     clipped: usize,
-    /// The weights after the impulse mask, before a single-path fit's
-    /// outlier mask (restored for the two-path fit).
-    w_saved: Vec<f64>,
     /// Per-start sums of the two-path grid (see [`Decider::joint_grid`]).
     grid_sums: Vec<[f64; GRID_SUMS]>,
 }
@@ -272,8 +266,6 @@ impl Decider {
             lead_len,
             max_delta,
             burst_len: ((BURST_S * fs).ceil() as usize).clamp(2, BURST_RING),
-            half_period: ((0.5 * fs / config.waveform.carrier_hz).ceil() as usize)
-                .clamp(1, BURST_RING),
             thr_ratio: 10f64.powf(d.threshold_db as f64 / 10.0),
             confirm_ratio: 10f64.powf(d.confirm_threshold_db as f64 / 10.0),
             active_ratio: 10f64.powf(d.threshold_db as f64 / 10.0),
@@ -295,7 +287,6 @@ impl Decider {
             seg: Vec::with_capacity(NOISE_SEGMENTS),
             y: Vec::with_capacity(region_cap),
             w: Vec::with_capacity(region_cap),
-            w_saved: Vec::with_capacity(region_cap),
             // Carrier tables sin/cos(ω m) over any region, computed once.
             sn: (0..region_cap)
                 .map(|m| (model_omega * m as f64).sin())
@@ -424,8 +415,10 @@ impl Decider {
     }
 
     /// Masks samples far above the 75th percentile of |y| over `[a, b)` of
-    /// the loaded region (impulsive noise), returns how many were masked.
-    fn mask_impulses(&mut self, a: usize, b: usize, sigma: f64) -> usize {
+    /// the loaded region (impulsive noise), and above 3 × `pulse_amp` (the
+    /// amplitude the detection implies: no sample of one path, or of two
+    /// adding, exceeds it), returns how many were masked.
+    fn mask_impulses(&mut self, a: usize, b: usize, sigma: f64, pulse_amp: f64) -> usize {
         let b = b.min(self.y.len());
         if a >= b {
             return 0;
@@ -441,36 +434,14 @@ impl Decider {
         }
         let k = self.absy.len() * 3 / 4;
         let (_, q75, _) = self.absy.select_nth_unstable_by(k, |x, y| x.total_cmp(y));
-        let limit = 4.0 * *q75 + self.outlier_k * sigma;
-        // A click's samples above the limit sit within `BURST_S` of its
-        // onset; a run of carrier peaks longer than twice that is a pulse
-        // (a direct path or echo beside a stretch where the two cancel,
-        // which makes the 75th percentile small), not an impulse: kept.
-        let max_span = 2 * self.burst_len;
-        let gap = self.half_period.max(1);
+        // (When an echo cancels most of the pulse the percentile is small:
+        // the amplitude floor keeps the uncancelled samples.)
+        let limit = f64::max(4.0 * *q75, 3.0 * pulse_amp) + self.outlier_k * sigma;
         let mut masked = 0;
-        let mut run: Option<(usize, usize)> = None;
-        for m in 0..=self.y.len() {
-            let hit = m < self.y.len() && self.w[m] > 0.0 && self.y[m].abs() > limit;
-            if let Some((first, last)) = run {
-                if m - last <= gap && m < self.y.len() {
-                    if hit {
-                        run = Some((first, m));
-                    }
-                    continue;
-                }
-                if last - first < max_span {
-                    for k in first..=last {
-                        if self.w[k] > 0.0 && self.y[k].abs() > limit {
-                            self.w[k] = 0.0;
-                            masked += 1;
-                        }
-                    }
-                }
-                run = None;
-            }
-            if hit {
-                run = Some((m, m));
+        for m in 0..self.y.len() {
+            if self.w[m] > 0.0 && self.y[m].abs() > limit {
+                self.w[m] = 0.0;
+                masked += 1;
             }
         }
         masked
@@ -818,8 +789,8 @@ impl Decider {
             let clipped = self.clipped > 0;
             let core_a = (t1 - 4 - base).max(0) as usize;
             let core_b = (t1 + self.ds + 8 - base).max(0) as usize;
-            let impulses = self.mask_impulses(core_a, core_b, sigma2.sqrt()) > 0;
-            self.save_weights();
+            // The group's carrier amplitude: 4-sample group energy = 4A².
+            let impulses = self.mask_impulses(core_a, core_b, sigma2.sqrt(), 0.5 * e.sqrt()) > 0;
             let ti = self.best_integer_lag(base, t1 - 4, t1 + 4);
             // The onset must carry the group's energy: a direct path at
             // least 6 dB above the noise per sample (A²/2 ≥ 4σ²).
@@ -827,7 +798,6 @@ impl Decider {
             if let Some(acc) = self.single(base, ti, sigma2, clipped, impulses) {
                 if strong(&acc) {
                     if self.overlap_suspected(&acc, sigma2) {
-                        self.restore_weights();
                         let on = self.onset_lag(base, t1 - 4, t1 + 4);
                         if let Some(two) = self
                             .double(base, on, sigma2, false, impulses, Some(acc.tau))
@@ -839,9 +809,6 @@ impl Decider {
                     return Some(acc);
                 }
             }
-            // The two-path fits see the samples a single path's outlier
-            // mask left out (an echo's tail is an "outlier" of one path).
-            self.restore_weights();
             let on = self.onset_lag(base, t1 - 4, t1 + 4);
             if let Some(acc) = self.double(base, on, sigma2, clipped, impulses, None) {
                 if strong(&acc) && (acc.tau - n as f64).abs() <= 12.0 {
@@ -981,8 +948,7 @@ impl Decider {
         let clipped_any = self.clipped > 0;
         let core_a = (cq - 2 * s - base).max(0) as usize;
         let core_b = (cq + self.ds + 2 * s - base).max(0) as usize;
-        let impulses = self.mask_impulses(core_a, core_b, sigma);
-        self.save_weights();
+        let impulses = self.mask_impulses(core_a, core_b, sigma, a_coarse);
 
         // 1. Single path.
         let ti = self.best_integer_lag(base, cq - 2 * s, top.max(cq) + 2 * s);
@@ -996,7 +962,6 @@ impl Decider {
             // few samples late, within the shape tolerance: when the single
             // path leaves more than noise, the two-path model decides.
             if self.overlap_suspected(&acc, sigma2) {
-                self.restore_weights();
                 let t1 = self.onset_lag(base, cq - self.ds - 2 * s, cq + self.ds + 2 * s);
                 if let Some(two) = self
                     .double(base, t1, sigma2, false, impulses > 0, Some(acc.tau))
@@ -1013,10 +978,7 @@ impl Decider {
         if !self.two_path {
             return None;
         }
-        // 2. Direct path overlapped by an echo: onset, then a two-path fit
-        // (on the samples the single path's outlier mask left out, too: the
-        // parts of the paths that do not overlap are "outliers" of one path).
-        self.restore_weights();
+        // 2. Direct path overlapped by an echo: onset, then a two-path fit.
         let t1 = self.onset_lag(base, cq - self.ds - 2 * s, cq + self.ds + 2 * s);
         self.double(base, t1, sigma2, clipped_any, impulses > 0, None)
             .filter(|acc| {
@@ -1324,17 +1286,6 @@ impl Decider {
             }
         }
         best
-    }
-
-    fn save_weights(&mut self) {
-        self.w_saved.clear();
-        self.w_saved.extend_from_slice(&self.w);
-    }
-
-    fn restore_weights(&mut self) {
-        if self.w_saved.len() == self.w.len() {
-            self.w.copy_from_slice(&self.w_saved);
-        }
     }
 
     /// Whether an accepted single path left more than noise (its residual
