@@ -273,3 +273,50 @@ fn shallow_multipath_rect_direct_path_not_the_bottom_echo() {
     assert_eq!((missed, invented), (0, 0));
     assert!(errs.iter().all(|&e| e < 0.2), "{errs:?}");
 }
+
+#[test]
+fn shallow_multipath_ramped_at_the_two_path_bound() {
+    // The inverted surface echo 5.3 samples behind the direct path makes
+    // them look like one stronger path 2–4 samples late, within the shape
+    // tolerance (it had a 10–15 cm late bias): the two-path model must win.
+    // Its bound: the direct start with an unknown overlapping echo.
+    let wf = Waveform::default().with_ramps(100e-6);
+    for seed in [5, 11] {
+        let (recs, truth) = run(
+            preset(Scenario::ShallowMultipath, seed, wf),
+            8.0,
+            4000,
+            false,
+        );
+        let (errs, missed, invented) = score(&recs, &truth);
+        assert_eq!((missed, invented), (0, 0), "seed {seed}");
+        let delay_samples = truth[0].channels[0].surface_delay_s.unwrap() * 40_000.0;
+        let bound = crb::two_path_range_std_m(&wf, 40_000.0, 20.0, delay_samples, -0.99, 1500.0);
+        assert!(
+            rms(&errs) < 1.3 * bound,
+            "seed {seed}: RMSE {} vs two-path CRB {bound}",
+            rms(&errs)
+        );
+        assert!(errs.iter().all(|&e| e < 0.03), "seed {seed}: {errs:?}");
+    }
+}
+
+#[test]
+fn overhead_rect_within_the_sample_grid() {
+    // Overhead, the echo cancels the direct path over all but its first and
+    // last 0.4 ms: those samples were masked as impulses (the 75th
+    // percentile of |y| is small) and the two-path fit locked 2–5 samples
+    // late (8–19 cm). The rectangular tone's floor is ±1.5 samples (5.6 cm).
+    for seed in [5, 11] {
+        let (recs, truth) = run(
+            preset(Scenario::Overhead, seed, Waveform::default()),
+            20.0,
+            4000,
+            false,
+        );
+        let (errs, missed, invented) = score(&recs, &truth);
+        assert_eq!((missed, invented), (0, 0), "seed {seed}");
+        let worst = errs.iter().copied().fold(0.0, f64::max);
+        assert!(worst < 0.07, "seed {seed}: max {worst}");
+    }
+}

@@ -19,6 +19,7 @@
 //! sub-sample delay): the result is then `f64::INFINITY`, and the achievable
 //! error is set by the sample grid (uniform over one sample: `1/(fs·√12)`).
 
+use super::fit::{solve_normal, MAX_BASIS};
 use crate::waveform::Waveform;
 use core::f64::consts::PI;
 
@@ -208,6 +209,91 @@ pub fn clipped_range_std_m(
     c_m_per_s * (var / 128.0).sqrt() / sample_rate_hz
 }
 
+/// CRB standard deviation of the DIRECT path's arrival time, samples, when
+/// an echo of unknown delay, amplitude and phase overlaps it: the model is
+/// `s = value_at(t − τ1, φ) + g·value_at(t − τ1 − Δ, φ)` (unit direct
+/// amplitude, echo gain `g`, e.g. −1 for a surface image), parameters
+/// `(τ1, a1, b1, τ2, a2, b2)` — two paths, each with its own complex
+/// amplitude, as the two-path fit has. `noise_rms` is σ per sample (the SNR
+/// is `1/(2σ²)`); the direct path starts `offset_samples` after a sample.
+/// The fit's low-frequency nuisance is not included (nearly orthogonal to
+/// the pulse). Infinite when the direct start is not identifiable (a
+/// rectangular tone, or an echo that coincides with the direct path).
+pub fn two_path_arrival_time_std_at_samples(
+    waveform: &Waveform,
+    sample_rate_hz: f64,
+    offset_samples: f64,
+    phase_rad: f64,
+    echo_delay_samples: f64,
+    echo_gain: f64,
+    noise_rms: f64,
+) -> f64 {
+    let fs = sample_rate_hz;
+    let tau1 = 2.0 + offset_samples;
+    let tau2 = tau1 + echo_delay_samples;
+    let n = ((waveform.duration_s * fs).ceil() + echo_delay_samples.max(0.0)).ceil() as i64 + 6;
+    let h = 1e-4; // samples, for the central differences
+    let mut j = [[0.0f64; MAX_BASIS]; MAX_BASIS];
+    for i in 0..n {
+        let x = |tau: f64| (i as f64 - tau) / fs;
+        let ds = |tau: f64, gain: f64| {
+            gain * (waveform.value_at(x(tau + h), phase_rad)
+                - waveform.value_at(x(tau - h), phase_rad))
+                / (2.0 * h)
+        };
+        let g = [
+            ds(tau1, 1.0),
+            waveform.value_at(x(tau1), 0.0),
+            waveform.value_at(x(tau1), 0.5 * PI),
+            ds(tau2, echo_gain),
+            waveform.value_at(x(tau2), 0.0),
+            waveform.value_at(x(tau2), 0.5 * PI),
+        ];
+        for r in 0..6 {
+            for c in 0..6 {
+                j[r][c] += g[r] * g[c];
+            }
+        }
+    }
+    // (J⁻¹)_ττ: the first component of J x = e₁ (J in units of 1/σ²).
+    let mut e1 = [0.0f64; MAX_BASIS];
+    e1[0] = 1.0;
+    match solve_normal(&j, &e1, 6) {
+        Some(x) if x[0] > 0.0 && x[0].is_finite() => noise_rms * x[0].sqrt(),
+        _ => f64::INFINITY,
+    }
+}
+
+/// [`two_path_arrival_time_std_at_samples`] as a range, m: `√E[CRB]` over
+/// 16 sub-sample offsets and 8 phases at SNR `snr_db` (like
+/// [`range_std_m`], which it equals when the echo does not overlap).
+pub fn two_path_range_std_m(
+    waveform: &Waveform,
+    sample_rate_hz: f64,
+    snr_db: f64,
+    echo_delay_samples: f64,
+    echo_gain: f64,
+    c_m_per_s: f64,
+) -> f64 {
+    let sigma = 1.0 / (2.0 * 10f64.powf(snr_db / 10.0)).sqrt();
+    let mut var = 0.0;
+    for off in 0..16 {
+        for p in 0..8 {
+            let sd = two_path_arrival_time_std_at_samples(
+                waveform,
+                sample_rate_hz,
+                (off as f64 + 0.5) / 16.0,
+                p as f64 * PI / 8.0,
+                echo_delay_samples,
+                echo_gain,
+                sigma,
+            );
+            var += sd * sd;
+        }
+    }
+    c_m_per_s * (var / 128.0).sqrt() / sample_rate_hz
+}
+
 fn normal_pdf(z: f64) -> f64 {
     (-0.5 * z * z).exp() / (2.0 * PI).sqrt()
 }
@@ -240,6 +326,22 @@ fn erfc(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn two_path_bound_without_overlap_is_the_single_path_bound() {
+        let wf = Waveform::default().with_ramps(100e-6);
+        let one = range_std_m(&wf, 40_000.0, 20.0, 1500.0);
+        // An echo that starts after the direct path ends takes nothing from it.
+        let apart = two_path_range_std_m(&wf, 40_000.0, 20.0, 45.0, -1.0, 1500.0);
+        assert!((apart / one - 1.0).abs() < 1e-3, "{apart} vs {one}");
+        // An overlapping one does: the shared stretch says nothing about
+        // which path is which.
+        let overlap = two_path_range_std_m(&wf, 40_000.0, 20.0, 5.3, -0.99, 1500.0);
+        assert!(overlap > 1.05 * one, "{overlap} vs {one}");
+        // A rectangular tone's start is not identifiable from the samples.
+        let rect = two_path_range_std_m(&Waveform::default(), 40_000.0, 20.0, 5.3, -1.0, 1500.0);
+        assert!(rect.is_infinite() || rect > 1.0, "{rect}");
+    }
 
     #[test]
     fn censored_information_limits_and_a_known_value() {
