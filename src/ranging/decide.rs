@@ -1142,6 +1142,7 @@ impl Decider {
             && self.check(a, b, &[tau, r2], &fit, sigma2, clipped)
             && self.strong_enough(fit.amp[0].min(eff), sigma2)
         {
+            let (tau, fit) = self.rect_posterior_mean(a, b, tau, r2, fit, sigma2);
             Some(Accepted {
                 tau: (base + a as i64) as f64 + tau,
                 fit,
@@ -1152,6 +1153,49 @@ impl Decider {
             let _ = impulses;
             None
         }
+    }
+
+    /// A rectangular tone's residual is flat in the direct start between
+    /// sample crossings; when the direct path's edge samples fall near
+    /// carrier zero crossings the neighbouring sample intervals fit about
+    /// as well (its start is then known only to ±1 sample, and with an
+    /// overlapping echo only its edges carry it). The posterior mean of the
+    /// start over the best interval and its two neighbours (flat prior,
+    /// likelihood `exp(−Δrss/2σ²)`, the echo held) replaces the arg-max,
+    /// whose noise-driven pick between tied intervals is off by a whole
+    /// sample. Other envelopes: returned unchanged. The fit's start-referred
+    /// phase moves with the start (the carrier itself does not).
+    fn rect_posterior_mean(
+        &self,
+        a: usize,
+        b: usize,
+        tau: f64,
+        tau2: f64,
+        fit: LsFit,
+        sigma2: f64,
+    ) -> (f64, LsFit) {
+        if !(self.model.rect && self.model.tone) {
+            return (tau, fit);
+        }
+        let reg = self.sub_region(a, b);
+        let (mut sw, mut swt) = (1.0, tau);
+        for k in [-1.0, 1.0] {
+            let t = tau + k;
+            if t < 0.0 || t + MIN_ECHO_DELAY_SAMPLES > tau2 {
+                continue;
+            }
+            let f = lsq(&self.model, &reg, &[t, tau2], true);
+            let d = (f.rss - fit.rss) / (2.0 * sigma2);
+            if d.is_finite() {
+                let wk = (-d.max(-40.0)).exp();
+                sw += wk;
+                swt += wk * t;
+            }
+        }
+        let mean = swt / sw;
+        let mut out = fit;
+        out.phase[0] = wrap_pi(fit.phase[0] + self.model.omega * (mean - tau));
+        (mean, out)
     }
 
     /// The least-squares two-path fit of the loaded sub-region `[a, b)` at
