@@ -1412,3 +1412,69 @@ impl Decider {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ranging::config::DetectorChoice;
+    use crate::waveform::Waveform;
+
+    /// A decider for `wf` at 40 kHz with `y` loaded as the region starting
+    /// at absolute sample 0 (all weights 1).
+    fn loaded(wf: Waveform, y: &[f64]) -> Decider {
+        let config = RangingConfig {
+            waveform: wf,
+            ..RangingConfig::default()
+        };
+        let coarse = Coarse::new(&wf, config.sample_rate_hz, DetectorChoice::Auto);
+        let mut d = Decider::new(&config, &coarse);
+        d.y.clear();
+        d.w.clear();
+        d.y.extend_from_slice(y);
+        d.w.extend(y.iter().map(|_| 1.0));
+        d
+    }
+
+    /// Direct path at `tau1` (samples), echo of gain `g` at `tau2`,
+    /// amplitude 0.14, start-referred carrier phase `phi`, no noise.
+    fn two_paths(wf: &Waveform, tau1: f64, tau2: f64, g: f64, phi: f64) -> Vec<f64> {
+        (0..300)
+            .map(|n| {
+                let x = |tau: f64| (n as f64 - tau) / 40_000.0;
+                0.14 * (wf.value_at(x(tau1), phi) + g * wf.value_at(x(tau2), phi))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn two_path_grid_finds_the_direct_start_from_a_late_onset() {
+        // Inverted echo 5.3 samples behind, onset estimate 6 samples late:
+        // the coordinate search (delay, start, delay) from there stopped
+        // in a local minimum; the joint grid does not.
+        let wf = Waveform::default().with_ramps(100e-6);
+        for (tau1, phi) in [(100.3, 0.4), (100.8, -2.0), (101.1, 2.9)] {
+            let y = two_paths(&wf, tau1, tau1 + 5.3, -0.99, phi);
+            let mut d = loaded(wf, &y);
+            let acc = d
+                .double(0, tau1.floor() as i64 + 6, 1e-8, false, false, None)
+                .expect("two-path fit accepted");
+            assert!((acc.tau - tau1).abs() < 0.02, "{} vs {tau1}", acc.tau);
+        }
+    }
+
+    #[test]
+    fn rect_two_path_start_between_tied_intervals() {
+        // The direct path starts exactly on a sample at a carrier zero
+        // crossing: its first sample, and the one after its last, are 0, so
+        // the start intervals (99, 100] and (100, 101] fit equally. The
+        // arg-max returns one of them (0.5 sample off); the posterior mean
+        // returns the middle, the truth.
+        let wf = Waveform::default();
+        let y = two_paths(&wf, 100.0, 105.3, -0.99, 0.0);
+        let mut d = loaded(wf, &y);
+        let acc = d
+            .double(0, 102, 1e-8, false, false, None)
+            .expect("two-path fit accepted");
+        assert!((acc.tau - 100.0).abs() < 0.05, "{}", acc.tau);
+    }
+}
