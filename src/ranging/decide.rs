@@ -56,6 +56,10 @@ const BURST_RING: usize = 64;
 /// Shortest echo delay of the two-path model, samples (grid and refinement).
 const MIN_ECHO_DELAY_SAMPLES: f64 = 2.0;
 
+/// Residual margin, in units of σ², within which two-path grid pairs count
+/// as tied (a likelihood ratio of e^-4.5).
+const GRID_TIE: f64 = 9.0;
+
 /// Least drop in residual, in units of σ², for which a two-path fit
 /// replaces an accepted single path whose residual is above the noise:
 /// the 1e-5 quantile of χ² with 4 degrees of freedom (the echo's complex
@@ -1079,7 +1083,7 @@ impl Decider {
         // coordinate search (delay, then start, then delay) starting from a
         // late onset stops in a local minimum a few samples late when the
         // echo nearly cancels or doubles the direct path.
-        let best = self.joint_grid(a, b, r0 - self.lead_len, r0 + self.lead_len);
+        let best = self.joint_grid(a, b, r0 - self.lead_len, r0 + self.lead_len, sigma2);
         let best = (best.0 as f64, best.1 as f64, best.2);
         if !best.2.is_finite() {
             return None;
@@ -1132,9 +1136,17 @@ impl Decider {
         let (eff, direct) = (self.effective_amp(&fit), fit.amp[0]);
         if let Some(t_single) = versus {
             let rel = t_single - (base + a as i64) as f64;
+            // The best single path on the same samples (re-searched ±3
+            // samples: the accepted one may sit in a neighbouring interval).
             let reg = self.sub_region(a, b);
-            let one = lsq(&self.model, &reg, &[rel], true);
-            if !(fit.rss < one.rss - LR_MARGIN * sigma2 && tau <= rel + 1.0) {
+            let (_, one) = refine(&self.model, &reg, [rel, 0.0], 1, 0, rel - 3.0, rel + 3.0);
+            // Only if the two paths explain the samples down to the noise:
+            // a misfit neither model explains (a burst a sample longer
+            // than the pulse, a distorted pulse) keeps the single path.
+            if !(fit.rss < one.rss - LR_MARGIN * sigma2
+                && fit.rss <= sigma2 * chi2_upper(fit.dof)
+                && tau <= rel + 1.0)
+            {
                 return None;
             }
         }
@@ -1209,7 +1221,14 @@ impl Decider {
     /// cross-path sums (over the overlap) are accumulated per pair. The
     /// basis `value_at(m − r, 0)`, `value_at(m − r, π/2)` spans the same plane
     /// as `fit::lsq`'s, so the residual is the same.
-    fn joint_grid(&mut self, a: usize, b: usize, lo1: i64, hi1: i64) -> (i64, i64, f64) {
+    fn joint_grid(
+        &mut self,
+        a: usize,
+        b: usize,
+        lo1: i64,
+        hi1: i64,
+        sigma2: f64,
+    ) -> (i64, i64, f64) {
         const FAIL: (i64, i64, f64) = (0, 0, f64::INFINITY);
         let len = b.saturating_sub(a);
         let ds = self.ds as usize;
@@ -1276,60 +1295,89 @@ impl Decider {
                 g[4 + i][4 + j] = tt[i][j];
             }
         }
-        for r1 in lo1..=hi1 {
-            let p1 = self.grid_sums[(r1 - lo1) as usize];
-            for d in dmin..=self.max_delta {
-                let r2 = r1 + d;
-                if r2 as usize >= len {
+        // Two passes: the least residual, then, among the pairs tied with
+        // it (within `GRID_TIE` σ²), the one with the strongest direct
+        // path. A weak "direct path" ahead of the pulse whose first
+        // samples sit on carrier zero crossings costs almost nothing in the
+        // residual; when the model does not fit the samples exactly (a
+        // pulse a sample longer than the template) such a pair can win by
+        // noise and put the start samples early.
+        let mut tie = f64::INFINITY;
+        let (mut strongest, mut chosen) = (f64::NEG_INFINITY, FAIL);
+        for pass in 0..2 {
+            if pass == 1 {
+                if !best.2.is_finite() {
                     break;
                 }
-                let p2 = self.grid_sums[(r2 - lo1) as usize];
-                // Cross sums over the overlap: direct index i, echo i − d.
-                let (mut cuu, mut cuv, mut cvu, mut cvv) = (0.0, 0.0, 0.0, 0.0);
-                for i in d as usize..ds {
-                    let m = r1 as usize + i;
-                    if m >= len {
+                tie = best.2 + GRID_TIE * sigma2;
+            }
+            for r1 in lo1..=hi1 {
+                let p1 = self.grid_sums[(r1 - lo1) as usize];
+                for d in dmin..=self.max_delta {
+                    let r2 = r1 + d;
+                    if r2 as usize >= len {
                         break;
                     }
-                    let wm = w[m];
-                    let (u1, v1) = (self.hu[i], self.hv[i]);
-                    let (u2, v2) = (self.hu[i - d as usize], self.hv[i - d as usize]);
-                    cuu += wm * u1 * u2;
-                    cuv += wm * u1 * v2;
-                    cvu += wm * v1 * u2;
-                    cvv += wm * v1 * v2;
-                }
-                g[0][0] = p1[0];
-                g[1][0] = p1[1];
-                g[1][1] = p1[2];
-                g[2][0] = cuu;
-                g[2][1] = cvu;
-                g[2][2] = p2[0];
-                g[3][0] = cuv;
-                g[3][1] = cvv;
-                g[3][2] = p2[1];
-                g[3][3] = p2[2];
-                for k in 0..TREND_TERMS {
-                    g[4 + k][0] = p1[5 + k];
-                    g[4 + k][1] = p1[5 + TREND_TERMS + k];
-                    g[4 + k][2] = p2[5 + k];
-                    g[4 + k][3] = p2[5 + TREND_TERMS + k];
-                }
-                rhs[0] = p1[3];
-                rhs[1] = p1[4];
-                rhs[2] = p2[3];
-                rhs[3] = p2[4];
-                let Some(x) = solve_normal(&g, &rhs, MAX_BASIS) else {
-                    continue;
-                };
-                let explained: f64 = x.iter().zip(&rhs).map(|(a, b)| a * b).sum();
-                let rss = (yy - explained).max(0.0);
-                if rss < best.2 {
-                    best = (r1, r2, rss);
+                    let p2 = self.grid_sums[(r2 - lo1) as usize];
+                    // Cross sums over the overlap: direct index i, echo i − d.
+                    let (mut cuu, mut cuv, mut cvu, mut cvv) = (0.0, 0.0, 0.0, 0.0);
+                    for i in d as usize..ds {
+                        let m = r1 as usize + i;
+                        if m >= len {
+                            break;
+                        }
+                        let wm = w[m];
+                        let (u1, v1) = (self.hu[i], self.hv[i]);
+                        let (u2, v2) = (self.hu[i - d as usize], self.hv[i - d as usize]);
+                        cuu += wm * u1 * u2;
+                        cuv += wm * u1 * v2;
+                        cvu += wm * v1 * u2;
+                        cvv += wm * v1 * v2;
+                    }
+                    g[0][0] = p1[0];
+                    g[1][0] = p1[1];
+                    g[1][1] = p1[2];
+                    g[2][0] = cuu;
+                    g[2][1] = cvu;
+                    g[2][2] = p2[0];
+                    g[3][0] = cuv;
+                    g[3][1] = cvv;
+                    g[3][2] = p2[1];
+                    g[3][3] = p2[2];
+                    for k in 0..TREND_TERMS {
+                        g[4 + k][0] = p1[5 + k];
+                        g[4 + k][1] = p1[5 + TREND_TERMS + k];
+                        g[4 + k][2] = p2[5 + k];
+                        g[4 + k][3] = p2[5 + TREND_TERMS + k];
+                    }
+                    rhs[0] = p1[3];
+                    rhs[1] = p1[4];
+                    rhs[2] = p2[3];
+                    rhs[3] = p2[4];
+                    let Some(x) = solve_normal(&g, &rhs, MAX_BASIS) else {
+                        continue;
+                    };
+                    let explained: f64 = x.iter().zip(&rhs).map(|(a, b)| a * b).sum();
+                    let rss = (yy - explained).max(0.0);
+                    if pass == 0 {
+                        if rss < best.2 {
+                            best = (r1, r2, rss);
+                        }
+                    } else if rss <= tie {
+                        let power = x[0] * x[0] + x[1] * x[1];
+                        if power > strongest {
+                            strongest = power;
+                            chosen = (r1, r2, rss);
+                        }
+                    }
                 }
             }
         }
-        best
+        if chosen.2.is_finite() {
+            chosen
+        } else {
+            best
+        }
     }
 
     /// Whether an accepted single path left more than noise (its residual
