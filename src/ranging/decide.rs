@@ -34,7 +34,9 @@
 
 use super::coarse::Coarse;
 use super::config::RangingConfig;
-use super::fit::{lsq, refine, trend, wrap_pi, LsFit, PulseModel, Region, TREND_TERMS};
+use super::fit::{
+    lsq, refine, solve_normal, trend, wrap_pi, LsFit, PulseModel, Region, MAX_BASIS, TREND_TERMS,
+};
 use super::record::{ArrivalQuality, ChannelArrival};
 use core::f64::consts::{LN_2, PI};
 
@@ -53,6 +55,17 @@ const MAX_BURST_SHARE: f64 = 0.8;
 const BURST_RING: usize = 64;
 /// Shortest echo delay of the two-path model, samples (grid and refinement).
 const MIN_ECHO_DELAY_SAMPLES: f64 = 2.0;
+
+/// Residual margin, in units of σ², within which two-path grid pairs count
+/// as tied (a likelihood ratio of e^-4.5).
+const GRID_TIE: f64 = 9.0;
+
+/// Least drop in residual, in units of σ², for which a two-path fit
+/// replaces an accepted single path whose residual is above the noise:
+/// the 1e-5 quantile of χ² with 4 degrees of freedom (the echo's complex
+/// amplitude and delay, and the direct start it moves), doubled for the
+/// hundreds of delay pairs the grid tries.
+const LR_MARGIN: f64 = 48.0;
 
 /// Standard-normal quantile of the shape checks' false-rejection rate
 /// (1e-5 per check: a true pulse fails one of the three noise tests about
@@ -206,7 +219,13 @@ pub(crate) struct Decider {
     seg_basis: Vec<[f64; TREND_TERMS]>,
     /// Clipped samples in the loaded region.
     clipped: usize,
+    /// Per-start sums of the two-path grid (see [`Decider::joint_grid`]).
+    grid_sums: Vec<[f64; GRID_SUMS]>,
 }
+
+/// Sums per integer path start of the two-path grid: `Σu²`, `Σuv`, `Σv²`,
+/// `Σuy`, `Σvy`, then `Σu·T_k`, `Σv·T_k` of the nuisance terms.
+const GRID_SUMS: usize = 5 + 2 * TREND_TERMS;
 
 /// A fitted candidate.
 struct Accepted {
@@ -285,6 +304,7 @@ impl Decider {
             absy: Vec::with_capacity(region_cap),
             seg_basis: orthonormal_trend(SEGMENT_LEN),
             clipped: 0,
+            grid_sums: Vec::with_capacity((2 * lead_len + max_delta + 4) as usize),
         }
     }
 
@@ -402,8 +422,10 @@ impl Decider {
     }
 
     /// Masks samples far above the 75th percentile of |y| over `[a, b)` of
-    /// the loaded region (impulsive noise), returns how many were masked.
-    fn mask_impulses(&mut self, a: usize, b: usize, sigma: f64) -> usize {
+    /// the loaded region (impulsive noise), and above 3 × `pulse_amp` (the
+    /// amplitude the detection implies: no sample of one path, or of two
+    /// adding, exceeds it), returns how many were masked.
+    fn mask_impulses(&mut self, a: usize, b: usize, sigma: f64, pulse_amp: f64) -> usize {
         let b = b.min(self.y.len());
         if a >= b {
             return 0;
@@ -419,7 +441,9 @@ impl Decider {
         }
         let k = self.absy.len() * 3 / 4;
         let (_, q75, _) = self.absy.select_nth_unstable_by(k, |x, y| x.total_cmp(y));
-        let limit = 4.0 * *q75 + self.outlier_k * sigma;
+        // (When an echo cancels most of the pulse the percentile is small:
+        // the amplitude floor keeps the uncancelled samples.)
+        let limit = f64::max(4.0 * *q75, 3.0 * pulse_amp) + self.outlier_k * sigma;
         let mut masked = 0;
         for m in 0..self.y.len() {
             if self.w[m] > 0.0 && self.y[m].abs() > limit {
@@ -790,18 +814,28 @@ impl Decider {
             let clipped = self.clipped > 0;
             let core_a = (t1 - 4 - base).max(0) as usize;
             let core_b = (t1 + self.ds + 8 - base).max(0) as usize;
-            let impulses = self.mask_impulses(core_a, core_b, sigma2.sqrt()) > 0;
+            // The group's carrier amplitude: 4-sample group energy = 4A².
+            let impulses = self.mask_impulses(core_a, core_b, sigma2.sqrt(), 0.5 * e.sqrt()) > 0;
             let ti = self.best_integer_lag(base, t1 - 4, t1 + 4);
             // The onset must carry the group's energy: a direct path at
             // least 6 dB above the noise per sample (A²/2 ≥ 4σ²).
             let strong = |a: &Accepted| a.fit.amp[0] * a.fit.amp[0] / 2.0 >= 4.0 * sigma2;
             if let Some(acc) = self.single(base, ti, sigma2, clipped, impulses) {
                 if strong(&acc) {
+                    if self.overlap_suspected(&acc, sigma2) {
+                        let on = self.onset_lag(base, t1 - 4, t1 + 4);
+                        if let Some(two) = self
+                            .double(base, on, sigma2, false, impulses, Some(acc.tau))
+                            .filter(|d| strong(d) && (d.tau - n as f64).abs() <= 12.0)
+                        {
+                            return Some(two);
+                        }
+                    }
                     return Some(acc);
                 }
             }
             let on = self.onset_lag(base, t1 - 4, t1 + 4);
-            if let Some(acc) = self.double(base, on, sigma2, clipped, impulses) {
+            if let Some(acc) = self.double(base, on, sigma2, clipped, impulses, None) {
                 if strong(&acc) && (acc.tau - n as f64).abs() <= 12.0 {
                     return Some(acc);
                 }
@@ -810,7 +844,7 @@ impl Decider {
             // leading-edge estimate a few samples late can trap it in a far
             // echo delay. The group itself holds the onset: start there too.
             if on != n {
-                if let Some(acc) = self.double(base, n, sigma2, clipped, impulses) {
+                if let Some(acc) = self.double(base, n, sigma2, clipped, impulses, None) {
                     if strong(&acc) && (acc.tau - n as f64).abs() <= 12.0 {
                         return Some(acc);
                     }
@@ -939,16 +973,32 @@ impl Decider {
         let clipped_any = self.clipped > 0;
         let core_a = (cq - 2 * s - base).max(0) as usize;
         let core_b = (cq + self.ds + 2 * s - base).max(0) as usize;
-        let impulses = self.mask_impulses(core_a, core_b, sigma);
+        let impulses = self.mask_impulses(core_a, core_b, sigma, a_coarse);
 
         // 1. Single path.
         let ti = self.best_integer_lag(base, cq - 2 * s, top.max(cq) + 2 * s);
         if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0) {
             // (Clipping caps the coarse peak and the fitted energy alike.)
-            if clipped_any || self.effective_amp(&acc.fit) >= 0.5 * a_coarse {
-                return Some(acc);
+            if !(clipped_any || self.effective_amp(&acc.fit) >= 0.5 * a_coarse) {
+                return None;
             }
-            return None;
+            // A direct path and an echo a few samples behind it (inverted,
+            // adding to it where they overlap) pass as one stronger path a
+            // few samples late, within the shape tolerance: when the single
+            // path leaves more than noise, the two-path model decides.
+            if self.overlap_suspected(&acc, sigma2) {
+                let t1 = self.onset_lag(base, cq - self.ds - 2 * s, cq + self.ds + 2 * s);
+                if let Some(two) = self
+                    .double(base, t1, sigma2, false, impulses > 0, Some(acc.tau))
+                    .filter(|d| {
+                        self.effective_amp(&d.fit) >= 0.5 * a_coarse
+                            && d.fit.amp[0] >= 0.2 * a_coarse
+                    })
+                {
+                    return Some(two);
+                }
+            }
+            return Some(acc);
         }
         // A confirmation looks for a weak pulse: too weak for the two-path
         // fit (`two_path_min_snr_db`), and each two-path search costs dozens
@@ -958,7 +1008,7 @@ impl Decider {
         }
         // 2. Direct path overlapped by an echo: onset, then a two-path fit.
         let t1 = self.onset_lag(base, cq - self.ds - 2 * s, cq + self.ds + 2 * s);
-        self.double(base, t1, sigma2, clipped_any, impulses > 0)
+        self.double(base, t1, sigma2, clipped_any, impulses > 0, None)
             .filter(|acc| {
                 self.effective_amp(&acc.fit) >= 0.5 * a_coarse && acc.fit.amp[0] >= 0.2 * a_coarse
             })
@@ -1026,6 +1076,13 @@ impl Decider {
         }
     }
 
+    /// The two-path fit (direct + one overlapping echo) from the onset `t1`.
+    ///
+    /// `versus`, when given, is an accepted single-path arrival (absolute
+    /// samples) whose residual was above the noise: the two-path fit is then
+    /// returned only if, on the same samples, it explains more than that
+    /// path at its delay by a likelihood-ratio margin (`LR_MARGIN` σ²) and
+    /// does not put the direct path more than a sample later.
     fn double(
         &mut self,
         base: i64,
@@ -1033,6 +1090,7 @@ impl Decider {
         sigma2: f64,
         clipped: bool,
         impulses: bool,
+        versus: Option<f64>,
     ) -> Option<Accepted> {
         // The onset can lock onto a strong overlap up to `lead_len` after
         // the true start: search the direct path's start over that span
@@ -1044,40 +1102,14 @@ impl Decider {
         if b <= a + 4 {
             return None;
         }
-        let r0 = (t1 - base - a as i64) as f64;
-        // Coordinate search: echo delay, then the direct start, then the
-        // delay again (a few dozen solves instead of the full grid).
-        let mut best = (r0, r0 + MIN_ECHO_DELAY_SAMPLES, LsFit::FAILED);
-        {
-            let reg = self.sub_region(a, b);
-            for pass in 0..3 {
-                let (r1, r2) = (best.0, best.1);
-                if pass == 1 {
-                    for s1 in -self.lead_len..=self.lead_len {
-                        let t = r0 + s1 as f64;
-                        if t + MIN_ECHO_DELAY_SAMPLES > r2 {
-                            break;
-                        }
-                        let f = lsq(&self.model, &reg, &[t, r2], true);
-                        if f.rss < best.2.rss {
-                            best = (t, r2, f);
-                        }
-                    }
-                } else {
-                    for d in MIN_ECHO_DELAY_SAMPLES as i64..=self.max_delta {
-                        let t2 = r1 + d as f64;
-                        if t2 > r0 + self.max_delta as f64 {
-                            break;
-                        }
-                        let f = lsq(&self.model, &reg, &[r1, t2], true);
-                        if f.rss < best.2.rss {
-                            best = (r1, t2, f);
-                        }
-                    }
-                }
-            }
-        }
-        if !best.2.rss.is_finite() {
+        let r0 = t1 - base - a as i64;
+        // Every (direct start, echo delay) pair on the integer grid: a
+        // coordinate search (delay, then start, then delay) starting from a
+        // late onset stops in a local minimum a few samples late when the
+        // echo nearly cancels or doubles the direct path.
+        let best = self.joint_grid(a, b, r0 - self.lead_len, r0 + self.lead_len, sigma2);
+        let best = (best.0 as f64, best.1 as f64, best.2);
+        if !best.2.is_finite() {
             return None;
         }
         let (r1, r2) = (best.0, best.1);
@@ -1126,10 +1158,27 @@ impl Decider {
         // near-cancelling "echo" one burst-length later) fits about as well
         // as a true overlap: too weak to tell apart, so not accepted.
         let (eff, direct) = (self.effective_amp(&fit), fit.amp[0]);
+        if let Some(t_single) = versus {
+            let rel = t_single - (base + a as i64) as f64;
+            // The best single path on the same samples (re-searched ±3
+            // samples: the accepted one may sit in a neighbouring interval).
+            let reg = self.sub_region(a, b);
+            let (_, one) = refine(&self.model, &reg, [rel, 0.0], 1, 0, rel - 3.0, rel + 3.0);
+            // Only if the two paths explain the samples down to the noise:
+            // a misfit neither model explains (a burst a sample longer
+            // than the pulse, a distorted pulse) keeps the single path.
+            if !(fit.rss < one.rss - LR_MARGIN * sigma2
+                && fit.rss <= sigma2 * chi2_upper(fit.dof)
+                && tau <= rel + 1.0)
+            {
+                return None;
+            }
+        }
         if direct * direct / (2.0 * sigma2) >= self.two_path_min_snr
             && self.check(a, b, &[tau, r2], &fit, sigma2, clipped)
             && self.strong_enough(fit.amp[0].min(eff), sigma2)
         {
+            let (tau, fit) = self.rect_posterior_mean(a, b, tau, r2, fit, sigma2);
             Some(Accepted {
                 tau: (base + a as i64) as f64 + tau,
                 fit,
@@ -1140,6 +1189,227 @@ impl Decider {
             let _ = impulses;
             None
         }
+    }
+
+    /// A rectangular tone's residual is flat in the direct start between
+    /// sample crossings; when the direct path's edge samples fall near
+    /// carrier zero crossings the neighbouring sample intervals fit about
+    /// as well (its start is then known only to ±1 sample, and with an
+    /// overlapping echo only its edges carry it). The posterior mean of the
+    /// start over the best interval and its two neighbours (flat prior,
+    /// likelihood `exp(−Δrss/2σ²)`, the echo held) replaces the arg-max,
+    /// whose noise-driven pick between tied intervals is off by a whole
+    /// sample. Other envelopes: returned unchanged. The fit's start-referred
+    /// phase moves with the start (the carrier itself does not).
+    fn rect_posterior_mean(
+        &self,
+        a: usize,
+        b: usize,
+        tau: f64,
+        tau2: f64,
+        fit: LsFit,
+        sigma2: f64,
+    ) -> (f64, LsFit) {
+        if !(self.model.rect && self.model.tone) {
+            return (tau, fit);
+        }
+        let reg = self.sub_region(a, b);
+        let (mut sw, mut swt) = (1.0, tau);
+        for k in [-1.0, 1.0] {
+            let t = tau + k;
+            if t < 0.0 || t + MIN_ECHO_DELAY_SAMPLES > tau2 {
+                continue;
+            }
+            let f = lsq(&self.model, &reg, &[t, tau2], true);
+            let d = (f.rss - fit.rss) / (2.0 * sigma2);
+            if d.is_finite() {
+                let wk = (-d.max(-40.0)).exp();
+                sw += wk;
+                swt += wk * t;
+            }
+        }
+        let mean = swt / sw;
+        let mut out = fit;
+        out.phase[0] = wrap_pi(fit.phase[0] + self.model.omega * (mean - tau));
+        (mean, out)
+    }
+
+    /// The least-squares two-path fit of the loaded sub-region `[a, b)` at
+    /// every pair of integer starts: the direct path at `r1 ∈ [lo1, hi1]`,
+    /// the echo at `r1 + d`, `d ∈ [MIN_ECHO_DELAY_SAMPLES, max_delta]`
+    /// (region-relative samples). Returns the best `(r1, r2, rss)`
+    /// (`rss = ∞` if none solves).
+    ///
+    /// Each pair costs one 8 × 8 solve: the sums each path has with itself,
+    /// the samples and the nuisance are tabulated once per start, only the
+    /// cross-path sums (over the overlap) are accumulated per pair. The
+    /// basis `value_at(m − r, 0)`, `value_at(m − r, π/2)` spans the same plane
+    /// as `fit::lsq`'s, so the residual is the same.
+    fn joint_grid(
+        &mut self,
+        a: usize,
+        b: usize,
+        lo1: i64,
+        hi1: i64,
+        sigma2: f64,
+    ) -> (i64, i64, f64) {
+        const FAIL: (i64, i64, f64) = (0, 0, f64::INFINITY);
+        let len = b.saturating_sub(a);
+        let ds = self.ds as usize;
+        let dmin = MIN_ECHO_DELAY_SAMPLES as i64;
+        let lo1 = lo1.max(0);
+        let hi_r = hi1 + self.max_delta;
+        if len < 8 || hi1 < lo1 || (hi_r - lo1 + 1) as usize > self.grid_sums.capacity() {
+            return FAIL;
+        }
+        let (y, w) = (&self.y[a..b], &self.w[a..b]);
+        // Sums over the region that do not depend on the paths.
+        let (mut yy, mut wsum) = (0.0, 0.0);
+        let mut tt = [[0.0f64; TREND_TERMS]; TREND_TERMS];
+        let mut ty = [0.0f64; TREND_TERMS];
+        for m in 0..len {
+            if w[m] == 0.0 {
+                continue;
+            }
+            let t = trend(m, len);
+            yy += w[m] * y[m] * y[m];
+            wsum += w[m];
+            for i in 0..TREND_TERMS {
+                ty[i] += w[m] * t[i] * y[m];
+                for j in 0..=i {
+                    tt[i][j] += w[m] * t[i] * t[j];
+                }
+            }
+        }
+        if wsum < (MAX_BASIS + 1) as f64 {
+            return FAIL;
+        }
+        self.grid_sums.clear();
+        for r in lo1..=hi_r {
+            let mut p = [0.0f64; GRID_SUMS];
+            for i in 0..ds {
+                let m = r as usize + i;
+                if m >= len {
+                    break;
+                }
+                let wm = w[m];
+                if wm == 0.0 {
+                    continue;
+                }
+                let (u, v) = (self.hu[i], self.hv[i]);
+                p[0] += wm * u * u;
+                p[1] += wm * u * v;
+                p[2] += wm * v * v;
+                p[3] += wm * u * y[m];
+                p[4] += wm * v * y[m];
+                let t = trend(m, len);
+                for k in 0..TREND_TERMS {
+                    p[5 + k] += wm * u * t[k];
+                    p[5 + TREND_TERMS + k] += wm * v * t[k];
+                }
+            }
+            self.grid_sums.push(p);
+        }
+        let mut best = FAIL;
+        let mut g = [[0.0f64; MAX_BASIS]; MAX_BASIS];
+        let mut rhs = [0.0f64; MAX_BASIS];
+        for i in 0..TREND_TERMS {
+            rhs[4 + i] = ty[i];
+            for j in 0..=i {
+                g[4 + i][4 + j] = tt[i][j];
+            }
+        }
+        // Two passes: the least residual, then, among the pairs tied with
+        // it (within `GRID_TIE` σ²), the one with the strongest direct
+        // path. A weak "direct path" ahead of the pulse whose first
+        // samples sit on carrier zero crossings costs almost nothing in the
+        // residual; when the model does not fit the samples exactly (a
+        // pulse a sample longer than the template) such a pair can win by
+        // noise and put the start samples early.
+        let mut tie = f64::INFINITY;
+        let (mut strongest, mut chosen) = (f64::NEG_INFINITY, FAIL);
+        for pass in 0..2 {
+            if pass == 1 {
+                if !best.2.is_finite() {
+                    break;
+                }
+                tie = best.2 + GRID_TIE * sigma2;
+            }
+            for r1 in lo1..=hi1 {
+                let p1 = self.grid_sums[(r1 - lo1) as usize];
+                for d in dmin..=self.max_delta {
+                    let r2 = r1 + d;
+                    if r2 as usize >= len {
+                        break;
+                    }
+                    let p2 = self.grid_sums[(r2 - lo1) as usize];
+                    // Cross sums over the overlap: direct index i, echo i − d.
+                    let (mut cuu, mut cuv, mut cvu, mut cvv) = (0.0, 0.0, 0.0, 0.0);
+                    for i in d as usize..ds {
+                        let m = r1 as usize + i;
+                        if m >= len {
+                            break;
+                        }
+                        let wm = w[m];
+                        let (u1, v1) = (self.hu[i], self.hv[i]);
+                        let (u2, v2) = (self.hu[i - d as usize], self.hv[i - d as usize]);
+                        cuu += wm * u1 * u2;
+                        cuv += wm * u1 * v2;
+                        cvu += wm * v1 * u2;
+                        cvv += wm * v1 * v2;
+                    }
+                    g[0][0] = p1[0];
+                    g[1][0] = p1[1];
+                    g[1][1] = p1[2];
+                    g[2][0] = cuu;
+                    g[2][1] = cvu;
+                    g[2][2] = p2[0];
+                    g[3][0] = cuv;
+                    g[3][1] = cvv;
+                    g[3][2] = p2[1];
+                    g[3][3] = p2[2];
+                    for k in 0..TREND_TERMS {
+                        g[4 + k][0] = p1[5 + k];
+                        g[4 + k][1] = p1[5 + TREND_TERMS + k];
+                        g[4 + k][2] = p2[5 + k];
+                        g[4 + k][3] = p2[5 + TREND_TERMS + k];
+                    }
+                    rhs[0] = p1[3];
+                    rhs[1] = p1[4];
+                    rhs[2] = p2[3];
+                    rhs[3] = p2[4];
+                    let Some(x) = solve_normal(&g, &rhs, MAX_BASIS) else {
+                        continue;
+                    };
+                    let explained: f64 = x.iter().zip(&rhs).map(|(a, b)| a * b).sum();
+                    let rss = (yy - explained).max(0.0);
+                    if pass == 0 {
+                        if rss < best.2 {
+                            best = (r1, r2, rss);
+                        }
+                    } else if rss <= tie {
+                        let power = x[0] * x[0] + x[1] * x[1];
+                        if power > strongest {
+                            strongest = power;
+                            chosen = (r1, r2, rss);
+                        }
+                    }
+                }
+            }
+        }
+        if chosen.2.is_finite() {
+            chosen
+        } else {
+            best
+        }
+    }
+
+    /// Whether an accepted single path left more than noise (its residual
+    /// above the 1e-5 χ² quantile, which a true lone pulse reaches once in
+    /// 100 000 fits): the cue to try the two-path model against it. Not for
+    /// clipped fits, whose mismatch is the saturation.
+    fn overlap_suspected(&self, acc: &Accepted, sigma2: f64) -> bool {
+        self.two_path && !acc.clipped && acc.fit.rss > sigma2 * chi2_upper(acc.fit.dof)
     }
 
     /// Masks samples of `[a, b)` whose residual exceeds k·σ + A/3.
@@ -1210,5 +1480,71 @@ impl Decider {
             &self.sn[a..b],
             &self.cn[a..b],
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ranging::config::DetectorChoice;
+    use crate::waveform::Waveform;
+
+    /// A decider for `wf` at 40 kHz with `y` loaded as the region starting
+    /// at absolute sample 0 (all weights 1).
+    fn loaded(wf: Waveform, y: &[f64]) -> Decider {
+        let config = RangingConfig {
+            waveform: wf,
+            ..RangingConfig::default()
+        };
+        let coarse = Coarse::new(&wf, config.sample_rate_hz, DetectorChoice::Auto);
+        let mut d = Decider::new(&config, &coarse);
+        d.y.clear();
+        d.w.clear();
+        d.y.extend_from_slice(y);
+        d.w.extend(y.iter().map(|_| 1.0));
+        d
+    }
+
+    /// Direct path at `tau1` (samples), echo of gain `g` at `tau2`,
+    /// amplitude 0.14, start-referred carrier phase `phi`, no noise.
+    fn two_paths(wf: &Waveform, tau1: f64, tau2: f64, g: f64, phi: f64) -> Vec<f64> {
+        (0..300)
+            .map(|n| {
+                let x = |tau: f64| (n as f64 - tau) / 40_000.0;
+                0.14 * (wf.value_at(x(tau1), phi) + g * wf.value_at(x(tau2), phi))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn two_path_grid_finds_the_direct_start_from_a_late_onset() {
+        // Inverted echo 5.3 samples behind, onset estimate 6 samples late:
+        // the coordinate search (delay, start, delay) from there stopped
+        // in a local minimum; the joint grid does not.
+        let wf = Waveform::default().with_ramps(100e-6);
+        for (tau1, phi) in [(100.3, 0.4), (100.8, -2.0), (101.1, 2.9)] {
+            let y = two_paths(&wf, tau1, tau1 + 5.3, -0.99, phi);
+            let mut d = loaded(wf, &y);
+            let acc = d
+                .double(0, tau1.floor() as i64 + 6, 1e-8, false, false, None)
+                .expect("two-path fit accepted");
+            assert!((acc.tau - tau1).abs() < 0.02, "{} vs {tau1}", acc.tau);
+        }
+    }
+
+    #[test]
+    fn rect_two_path_start_between_tied_intervals() {
+        // The direct path starts exactly on a sample at a carrier zero
+        // crossing: its first sample, and the one after its last, are 0, so
+        // the start intervals (99, 100] and (100, 101] fit equally. The
+        // arg-max returns one of them (0.5 sample off); the posterior mean
+        // returns the middle, the truth.
+        let wf = Waveform::default();
+        let y = two_paths(&wf, 100.0, 105.3, -0.99, 0.0);
+        let mut d = loaded(wf, &y);
+        let acc = d
+            .double(0, 102, 1e-8, false, false, None)
+            .expect("two-path fit accepted");
+        assert!((acc.tau - 100.0).abs() < 0.05, "{}", acc.tau);
     }
 }
