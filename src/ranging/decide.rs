@@ -217,6 +217,10 @@ pub(crate) struct Decider {
     absy: Vec<f64>,
     /// Orthonormal nuisance basis over one noise segment.
     seg_basis: Vec<[f64; TREND_TERMS]>,
+    /// `trend(m, trend_len)` for `m < trend_len`: the nuisance basis of the
+    /// region size last prepared (`prepare_trend`), shared by its fits.
+    trend_tab: Vec<[f64; TREND_TERMS]>,
+    trend_len: usize,
     /// Clipped samples in the loaded region.
     clipped: usize,
     /// Per-start sums of the two-path grid (see [`Decider::joint_grid`]).
@@ -303,6 +307,8 @@ impl Decider {
                 .collect(),
             absy: Vec::with_capacity(region_cap),
             seg_basis: orthonormal_trend(SEGMENT_LEN),
+            trend_tab: Vec::with_capacity(region_cap),
+            trend_len: 0,
             clipped: 0,
             grid_sums: Vec::with_capacity((2 * lead_len + max_delta + 4) as usize),
         }
@@ -1033,6 +1039,7 @@ impl Decider {
         let span = if self.model.rect { 2.0 } else { 1.0 };
         let mut refit = false;
         let (mut tau, mut fit) = {
+            self.prepare_trend(b - a);
             let reg = self.sub_region(a, b);
             refine(
                 &self.model,
@@ -1045,10 +1052,12 @@ impl Decider {
             )
         };
         // Impulsive samples far from the model: leave them out, refit once.
-        if fit.rss.is_finite() && !self.check(a, b, &[tau], &fit, sigma2, clipped) {
+        let mut passed = fit.rss.is_finite() && self.check(a, b, &[tau], &fit, sigma2, clipped);
+        if fit.rss.is_finite() && !passed {
             let masked = self.mask_outliers(a, b, &[tau + a as f64], &fit, sigma2);
             if masked > 0 {
                 refit = true;
+                self.prepare_trend(b - a);
                 let reg = self.sub_region(a, b);
                 let r = refine(
                     &self.model,
@@ -1061,10 +1070,10 @@ impl Decider {
                 );
                 tau = r.0;
                 fit = r.1;
+                passed = self.check(a, b, &[tau], &fit, sigma2, clipped);
             }
         }
-        if self.check(a, b, &[tau], &fit, sigma2, clipped) && self.strong_enough(fit.amp[0], sigma2)
-        {
+        if passed && self.strong_enough(fit.amp[0], sigma2) {
             Some(Accepted {
                 tau: (base + a as i64) as f64 + tau,
                 fit,
@@ -1122,6 +1131,7 @@ impl Decider {
         // pulse's derivative, short transients at its edges, which can
         // fit a broadband click (a snapping shrimp) as a "pulse".
         let (tau, fit) = {
+            self.prepare_trend(b - a);
             let reg = self.sub_region(a, b);
             let d = MIN_ECHO_DELAY_SAMPLES;
             let (t, _) = refine(
@@ -1162,6 +1172,7 @@ impl Decider {
             let rel = t_single - (base + a as i64) as f64;
             // The best single path on the same samples (re-searched ±3
             // samples: the accepted one may sit in a neighbouring interval).
+            self.prepare_trend(b - a);
             let reg = self.sub_region(a, b);
             let (_, one) = refine(&self.model, &reg, [rel, 0.0], 1, 0, rel - 3.0, rel + 3.0);
             // Only if the two paths explain the samples down to the noise:
@@ -1202,7 +1213,7 @@ impl Decider {
     /// sample. Other envelopes: returned unchanged. The fit's start-referred
     /// phase moves with the start (the carrier itself does not).
     fn rect_posterior_mean(
-        &self,
+        &mut self,
         a: usize,
         b: usize,
         tau: f64,
@@ -1213,6 +1224,7 @@ impl Decider {
         if !(self.model.rect && self.model.tone) {
             return (tau, fit);
         }
+        self.prepare_trend(b - a);
         let reg = self.sub_region(a, b);
         let (mut sw, mut swt) = (1.0, tau);
         for k in [-1.0, 1.0] {
@@ -1472,14 +1484,32 @@ impl Decider {
         count
     }
 
+    /// Tabulates the nuisance basis for regions of `len` samples (no
+    /// allocation: `len` ≤ the region scratch's capacity).
+    fn prepare_trend(&mut self, len: usize) {
+        if self.trend_len == len || len > self.trend_tab.capacity() {
+            return;
+        }
+        self.trend_tab.clear();
+        self.trend_tab.extend((0..len).map(|m| trend(m, len)));
+        self.trend_len = len;
+    }
+
+    /// The region `[a, b)` of the loaded samples; call `prepare_trend(b − a)`
+    /// first for the tabulated nuisance basis.
     fn sub_region(&self, a: usize, b: usize) -> Region<'_> {
-        Region::new(
+        let reg = Region::new(
             &self.y[a..b],
             &self.w[a..b],
             a as f64,
             &self.sn[a..b],
             &self.cn[a..b],
-        )
+        );
+        if self.trend_len == b - a {
+            reg.with_trend(&self.trend_tab)
+        } else {
+            reg
+        }
     }
 }
 

@@ -110,6 +110,9 @@ pub(crate) struct Region<'a> {
     pub carrier_offset: f64,
     pub sn: &'a [f64],
     pub cn: &'a [f64],
+    /// The nuisance basis per sample (`trend(m, y.len())`), when the caller
+    /// has it tabulated; computed on the fly otherwise.
+    pub trend: Option<&'a [[f64; TREND_TERMS]]>,
     /// The nuisance's part of the normal equations, which no delay changes:
     /// computed by the first fit with the nuisance, reused by the others
     /// (a refinement solves dozens of delays on one region).
@@ -131,7 +134,26 @@ impl<'a> Region<'a> {
             carrier_offset,
             sn,
             cn,
+            trend: None,
             nuisance: OnceCell::new(),
+        }
+    }
+
+    /// With the nuisance basis tabulated (`table[m] = trend(m, y.len())`,
+    /// at least `y.len()` rows); a table of another length is ignored.
+    pub fn with_trend(mut self, table: &'a [[f64; TREND_TERMS]]) -> Region<'a> {
+        if table.len() >= self.y.len() {
+            self.trend = Some(table);
+        }
+        self
+    }
+
+    /// The nuisance basis at index `m`.
+    #[inline]
+    pub fn trend_at(&self, m: usize) -> [f64; TREND_TERMS] {
+        match self.trend {
+            Some(t) => t[m],
+            None => trend(m, self.y.len()),
         }
     }
 
@@ -149,7 +171,7 @@ impl<'a> Region<'a> {
                 if w == 0.0 {
                     continue;
                 }
-                let t = trend(m, len);
+                let t = self.trend_at(m);
                 let y = self.y[m];
                 n.yy += w * y * y;
                 n.wsum += w;
@@ -231,7 +253,7 @@ fn basis(
         k += 2;
     }
     if with_trend {
-        out[k..k + TREND_TERMS].copy_from_slice(&trend(m, reg.y.len()));
+        out[k..k + TREND_TERMS].copy_from_slice(&reg.trend_at(m));
         k += TREND_TERMS;
     }
     k
