@@ -327,6 +327,8 @@ fn harbour_noise_alone_gives_no_fix() {
     assert!(truth.iter().all(|t| !t.emitted));
     let (_, _, invented) = score(&recs, &truth);
     assert_eq!(invented, 0);
+}
+
 #[test]
 fn shallow_multipath_ramped_at_the_two_path_bound() {
     // The inverted surface echo 5.3 samples behind the direct path makes
