@@ -6,7 +6,8 @@
 //! It asserts its own headline goals and exits non-zero when one is missed.
 //! `RANGING_ONLY=<substring>` runs only the matching rows;
 //! `RANGING_DEBUG=1` prints every fix more than 10 cm off, every missed
-//! channel-ping and every invented fix.
+//! channel-ping and every invented fix; `NO_COMBINE=1` runs the stress rows
+//! without three-channel combining, for comparison.
 
 // Per-channel loops index several parallel arrays: explicit indices read best.
 #![allow(clippy::needless_range_loop)]
