@@ -4,6 +4,8 @@
 //! second (all channels); × real time = samples/s ÷ 120 000. hound's own
 //! per-sample iterator over the same bytes runs beside it for reference.
 
+#[path = "../tests/support/wav_spec.rs"]
+mod wav_spec;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
 use std::io::Cursor;
@@ -14,19 +16,7 @@ use tracking_buoy::waveform::Waveform;
 const FRAMES: usize = 400_000;
 
 fn capture(bits: u16, container: u16, float: bool) -> Vec<u8> {
-    let spec = hound::WavSpecEx {
-        spec: hound::WavSpec {
-            channels: 3,
-            sample_rate: 40_000,
-            bits_per_sample: bits,
-            sample_format: if float {
-                hound::SampleFormat::Float
-            } else {
-                hound::SampleFormat::Int
-            },
-        },
-        bytes_per_sample: container,
-    };
+    let spec = wav_spec::spec_ex(bits, container, float);
     let mut rng = Rng::new(5);
     let mut c = Cursor::new(Vec::new());
     {

@@ -8,6 +8,8 @@
 //! block, and extreme values; a proptest fills the data chunk with
 //! arbitrary bytes (garbage top bytes of 24-in-4 containers, NaN payloads).
 
+#[path = "support/wav_spec.rs"]
+mod wav_spec;
 use proptest::prelude::*;
 use std::io::Cursor;
 use std::path::PathBuf;
@@ -30,22 +32,6 @@ const ENCODINGS: [(u16, u16, bool); 6] = [
 enum S {
     I16(i16),
     F32(u32),
-}
-
-fn spec_ex(bits: u16, container: u16, float: bool) -> hound::WavSpecEx {
-    hound::WavSpecEx {
-        spec: hound::WavSpec {
-            channels: 3,
-            sample_rate: 40_000,
-            bits_per_sample: bits,
-            sample_format: if float {
-                hound::SampleFormat::Float
-            } else {
-                hound::SampleFormat::Int
-            },
-        },
-        bytes_per_sample: container,
-    }
 }
 
 /// Extremes first, then deterministic pseudo-random values over the full range.
@@ -94,7 +80,8 @@ fn write_wav<W: std::io::Write + std::io::Seek>(
     float: bool,
     vals: &[f64],
 ) {
-    let mut w = hound::WavWriter::new_with_spec_ex(w, spec_ex(bits, container, float)).unwrap();
+    let mut w =
+        hound::WavWriter::new_with_spec_ex(w, wav_spec::spec_ex(bits, container, float)).unwrap();
     for &v in vals {
         if float {
             w.write_sample(v as f32).unwrap();

@@ -9,24 +9,14 @@ use tracking_buoy::waveform::Waveform;
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
+#[path = "support/wav_spec.rs"]
+mod wav_spec;
 
 #[global_allocator]
 static GLOBAL: counting_alloc::CountingAlloc = counting_alloc::CountingAlloc;
 
 fn wav(bits: u16, container: u16, float: bool, frames: usize) -> Vec<u8> {
-    let spec = hound::WavSpecEx {
-        spec: hound::WavSpec {
-            channels: 3,
-            sample_rate: 40_000,
-            bits_per_sample: bits,
-            sample_format: if float {
-                hound::SampleFormat::Float
-            } else {
-                hound::SampleFormat::Int
-            },
-        },
-        bytes_per_sample: container,
-    };
+    let spec = wav_spec::spec_ex(bits, container, float);
     let mut c = Cursor::new(Vec::new());
     {
         let mut w = hound::WavWriter::new_with_spec_ex(&mut c, spec).unwrap();

@@ -1436,13 +1436,7 @@ impl Decider {
         let limit = self.outlier_k * sigma2.sqrt() + fit.amp[0];
         let mut idx = [0usize; 64];
         let mut count = 0;
-        let reg = Region::new(
-            &self.y[a..b],
-            &self.w[a..b],
-            a as f64,
-            &self.sn[a..b],
-            &self.cn[a..b],
-        );
+        let reg = self.sub_region(a, b);
 
         for m in 0..b - a {
             let n = m as f64;
