@@ -2,6 +2,8 @@
 //! a valid header followed by arbitrary (possibly cut) data gives either
 //! samples or a typed error.
 
+#[path = "support/wav_spec.rs"]
+mod wav_spec;
 use proptest::prelude::*;
 use std::io::Cursor;
 use tracking_buoy::io::wav::{Block, CaptureReader, WavReadError};
@@ -22,16 +24,7 @@ fn drain(bytes: &[u8], known_len: bool, block: usize) -> Result<usize, WavReadEr
 }
 
 fn header(bits: u16, float: bool, frames: usize) -> Vec<u8> {
-    let spec = hound::WavSpec {
-        channels: 3,
-        sample_rate: 40_000,
-        bits_per_sample: bits,
-        sample_format: if float {
-            hound::SampleFormat::Float
-        } else {
-            hound::SampleFormat::Int
-        },
-    };
+    let spec = wav_spec::spec_ex(bits, bits / 8, float).spec;
     let mut c = Cursor::new(Vec::new());
     {
         let mut w = hound::WavWriter::new(&mut c, spec).unwrap();

@@ -191,22 +191,32 @@ pub fn clipped_range_std_m(
     c_m_per_s: f64,
 ) -> f64 {
     let sigma = peak_fs / (2.0 * 10f64.powf(snr_db / 10.0)).sqrt();
+    let sd = rms_over_offsets_and_phases(|offset, phase| {
+        clipped_arrival_time_std_at_samples(
+            waveform,
+            sample_rate_hz,
+            offset,
+            phase,
+            peak_fs,
+            sigma,
+            clip_level,
+        )
+    });
+    c_m_per_s * sd / sample_rate_hz
+}
+
+/// RMS of `sd(offset, phase)` over 16 sub-sample offsets (the middles of
+/// sixteenths of a sample) and 8 carrier phases (multiples of π/8): the
+/// average information of a pulse whose offset and phase are unknown.
+fn rms_over_offsets_and_phases(sd: impl Fn(f64, f64) -> f64) -> f64 {
     let mut var = 0.0;
     for off in 0..16 {
         for p in 0..8 {
-            let sd = clipped_arrival_time_std_at_samples(
-                waveform,
-                sample_rate_hz,
-                (off as f64 + 0.5) / 16.0,
-                p as f64 * PI / 8.0,
-                peak_fs,
-                sigma,
-                clip_level,
-            );
-            var += sd * sd;
+            let s = sd((off as f64 + 0.5) / 16.0, p as f64 * PI / 8.0);
+            var += s * s;
         }
     }
-    c_m_per_s * (var / 128.0).sqrt() / sample_rate_hz
+    (var / 128.0).sqrt()
 }
 
 /// CRB standard deviation of the DIRECT path's arrival time, samples, when
@@ -276,22 +286,18 @@ pub fn two_path_range_std_m(
     c_m_per_s: f64,
 ) -> f64 {
     let sigma = 1.0 / (2.0 * 10f64.powf(snr_db / 10.0)).sqrt();
-    let mut var = 0.0;
-    for off in 0..16 {
-        for p in 0..8 {
-            let sd = two_path_arrival_time_std_at_samples(
-                waveform,
-                sample_rate_hz,
-                (off as f64 + 0.5) / 16.0,
-                p as f64 * PI / 8.0,
-                echo_delay_samples,
-                echo_gain,
-                sigma,
-            );
-            var += sd * sd;
-        }
-    }
-    c_m_per_s * (var / 128.0).sqrt() / sample_rate_hz
+    let sd = rms_over_offsets_and_phases(|offset, phase| {
+        two_path_arrival_time_std_at_samples(
+            waveform,
+            sample_rate_hz,
+            offset,
+            phase,
+            echo_delay_samples,
+            echo_gain,
+            sigma,
+        )
+    });
+    c_m_per_s * sd / sample_rate_hz
 }
 
 fn normal_pdf(z: f64) -> f64 {
