@@ -157,12 +157,7 @@ impl Combiner {
         if !self.enabled || rec.detected_count() == 0 {
             return;
         }
-        let doubtful = rec
-            .channels
-            .iter()
-            .flatten()
-            .all(|a| a.quality == ArrivalQuality::Marginal);
-        if doubtful && self.evidence(decider, rec) < self.ratio as f64 {
+        if all_doubtful(rec) && self.evidence(decider, rec) < self.ratio as f64 {
             rec.channels = [None; CHANNELS];
         }
     }
@@ -185,12 +180,7 @@ impl Combiner {
         let confirm = |decider: &mut Decider, ch: usize, band: Band| {
             decider.decide(&views[ch], w, prev[ch], Some(band))
         };
-        let lone_doubtful = detected == 1
-            && rec
-                .channels
-                .iter()
-                .flatten()
-                .all(|a| a.quality == ArrivalQuality::Marginal);
+        let lone_doubtful = detected == 1 && all_doubtful(rec);
         if detected > 0 {
             let (lo_s, hi_s) = consistency::band_s(rec, (1 << CHANNELS) - 1, config);
             let band = Band {
@@ -256,6 +246,14 @@ impl Combiner {
             from = peak + (self.reach + self.margin) as usize + 1;
         }
     }
+}
+
+/// Every arrival of `rec` is `Marginal` (true when there is none).
+fn all_doubtful(rec: &PingRecord) -> bool {
+    rec.channels
+        .iter()
+        .flatten()
+        .all(|a| a.quality == ArrivalQuality::Marginal)
 }
 
 /// Drops arrivals of `rec` more than `MAX_LEVEL_SPREAD_DB` below the
