@@ -13,7 +13,6 @@
 #![allow(clippy::needless_range_loop)]
 
 use std::f64::consts::PI;
-use tracking_buoy::acoustics::SoundSpeed;
 use tracking_buoy::geometry::ArrayGeometry;
 use tracking_buoy::ranging::{crb, PingRecord, RangingConfig, RangingCore};
 use tracking_buoy::rng::Rng;
@@ -418,17 +417,7 @@ fn header() {
 /// Runs the ranging core on a synthesized capture (`tracking_buoy::synth`),
 /// streaming block by block, and scores it against the synthesizer's truth.
 fn synth_stats(cfg: SynthConfig, seconds: f64, int16: bool) -> Stats {
-    let rcfg = RangingConfig {
-        sample_rate_hz: cfg.sample_rate_hz,
-        first_emission_s: cfg.first_emission_s,
-        interval_s: cfg.interval_s,
-        window_len_s: cfg.interval_s,
-        sound_speed: SoundSpeed::Constant {
-            m_per_s: cfg.sound_speed_m_per_s,
-        },
-        waveform: cfg.waveform,
-        ..RangingConfig::default()
-    };
+    let rcfg = cfg.ranging_config();
     let mut synth = CaptureSynth::new(cfg).expect("valid synth config");
     let mut core = RangingCore::new(rcfg).expect("valid ranging config");
     let total = frames_for(seconds, cfg.sample_rate_hz) as usize;

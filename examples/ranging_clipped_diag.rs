@@ -9,8 +9,7 @@
 //! `ranging_accuracy`; a drift makes the sub-sample offset vary from ping to ping).
 
 use std::f64::consts::PI;
-use tracking_buoy::acoustics::SoundSpeed;
-use tracking_buoy::ranging::{crb, PingRecord, RangingConfig, RangingCore};
+use tracking_buoy::ranging::{crb, PingRecord, RangingCore};
 use tracking_buoy::synth::{frames_for, CaptureSynth, PingTruth, Scenario, ScenarioParams};
 use tracking_buoy::waveform::Waveform;
 
@@ -51,15 +50,7 @@ fn main() {
     let c_m_s = cfg.sound_speed_m_per_s;
     let gain = cfg.output_gain;
     let sigma = cfg.noise_rms_fs * gain;
-    let rcfg = RangingConfig {
-        sample_rate_hz: fs,
-        first_emission_s: cfg.first_emission_s,
-        interval_s: cfg.interval_s,
-        window_len_s: cfg.interval_s,
-        sound_speed: SoundSpeed::Constant { m_per_s: c_m_s },
-        waveform: wf,
-        ..RangingConfig::default()
-    };
+    let rcfg = cfg.ranging_config();
     let clip = rcfg.detection.clip_level as f64;
     let mut synth = CaptureSynth::new(cfg).expect("synth");
     let mut core = RangingCore::new(rcfg).expect("core");

@@ -2,26 +2,11 @@
 //! scored against its exact truth. Short captures (a few seconds) keep this
 //! fast; the full sweep is `cargo run --release --example ranging_accuracy`.
 
-use tracking_buoy::acoustics::SoundSpeed;
-use tracking_buoy::ranging::{crb, PingRecord, RangingConfig, RangingCore};
+use tracking_buoy::ranging::{crb, PingRecord, RangingCore};
 use tracking_buoy::synth::{
     frames_for, CaptureSynth, PingTruth, Scenario, ScenarioParams, SynthConfig,
 };
 use tracking_buoy::waveform::Waveform;
-
-fn ranging_config(cfg: &SynthConfig) -> RangingConfig {
-    RangingConfig {
-        sample_rate_hz: cfg.sample_rate_hz,
-        first_emission_s: cfg.first_emission_s,
-        interval_s: cfg.interval_s,
-        window_len_s: cfg.interval_s,
-        sound_speed: SoundSpeed::Constant {
-            m_per_s: cfg.sound_speed_m_per_s,
-        },
-        waveform: cfg.waveform,
-        ..RangingConfig::default()
-    }
-}
 
 /// Renders `seconds` of `cfg` and runs the core on it in blocks of `block`
 /// frames, as f32 or int16.
@@ -32,7 +17,7 @@ fn run(
     int16: bool,
 ) -> (Vec<PingRecord>, Vec<PingTruth>) {
     let mut synth = CaptureSynth::new(cfg).unwrap();
-    let mut core = RangingCore::new(ranging_config(&cfg)).unwrap();
+    let mut core = RangingCore::new(cfg.ranging_config()).unwrap();
     let total = frames_for(seconds, cfg.sample_rate_hz) as usize;
     let mut x = [
         vec![0.0f32; block],
@@ -291,7 +276,7 @@ fn weak_pings_are_found_by_combining_the_three_channels() {
     cfg.beacon.velocity_ned_m_per_s = [0.3, 0.2, 0.0];
     let detected = |combine: bool| {
         let mut synth = CaptureSynth::new(cfg).unwrap();
-        let mut rcfg = ranging_config(&cfg);
+        let mut rcfg = cfg.ranging_config();
         rcfg.detection.combine_channels = combine;
         let mut core = RangingCore::new(rcfg).unwrap();
         let n = frames_for(10.0, cfg.sample_rate_hz) as usize;

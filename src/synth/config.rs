@@ -284,6 +284,23 @@ fn finite3(v: [f64; 3]) -> bool {
 }
 
 impl SynthConfig {
+    /// The ranging core's configuration that listens to this capture: its
+    /// sample rate, emission schedule, sound speed and pulse; the receive
+    /// window the whole interval; default detection settings.
+    pub fn ranging_config(&self) -> crate::ranging::RangingConfig {
+        crate::ranging::RangingConfig {
+            sample_rate_hz: self.sample_rate_hz,
+            first_emission_s: self.first_emission_s,
+            interval_s: self.interval_s,
+            window_len_s: self.interval_s,
+            sound_speed: crate::acoustics::SoundSpeed::Constant {
+                m_per_s: self.sound_speed_m_per_s,
+            },
+            waveform: self.waveform,
+            ..crate::ranging::RangingConfig::default()
+        }
+    }
+
     /// Checks every field; the synthesizer runs only on a valid config.
     pub fn validate(&self) -> Result<(), SynthError> {
         let fs = self.sample_rate_hz;
