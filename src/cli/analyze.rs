@@ -15,7 +15,7 @@ use std::sync::mpsc;
 
 use tracking_buoy::acoustics::SoundSpeed;
 use tracking_buoy::geometry::ArrayGeometry;
-use tracking_buoy::io::wav::{Block, CaptureReader, SampleEncoding};
+use tracking_buoy::io::wav::{Block, CaptureReader, ReadOptions, SampleEncoding};
 use tracking_buoy::preprocess::check::DEFAULT_TOLERANCE_M;
 use tracking_buoy::preprocess::{
     AlphaBeta, BlockMean, CheckedTriple, SlidingMean, Smoother, TripleCheck,
@@ -24,6 +24,23 @@ use tracking_buoy::ranging::{PingRecord, RangingConfig, RangingCore};
 use tracking_buoy::waveform::Waveform;
 
 use super::{CliError, CliResult};
+
+/// `A,B,C`: three distinct 0-based channel numbers.
+pub fn parse_channels(s: &str) -> Result<[u16; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [a, b, c] = parts[..] else {
+        return Err(format!("{s:?}: give three channels A,B,C, e.g. 0,1,2"));
+    };
+    let n = |t: &str| {
+        t.parse::<u16>()
+            .map_err(|_| format!("{t:?} is not a channel number (0, 1, 2, …)"))
+    };
+    let ch = [n(a)?, n(b)?, n(c)?];
+    if ch[0] == ch[1] || ch[0] == ch[2] || ch[1] == ch[2] {
+        return Err(format!("{s:?}: the three channels must differ"));
+    }
+    Ok(ch)
+}
 
 /// Output format.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -37,9 +54,13 @@ pub enum Format {
 /// Arguments of `analyze`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The capture: a 3-channel WAV file (channels A, B, C), any encoding
-    /// hound reads (8/16/24/32-bit integer, 32-bit float).
+    /// The capture: a WAV file (RIFF or RF64) with hydrophones A, B, C;
+    /// 8/16/24/32-bit integer or 32-bit float PCM.
     pub capture: PathBuf,
+    /// The file channels (0-based) of hydrophones A, B, C, e.g. `0,1,2`;
+    /// needed when the file has more than 3 channels.
+    #[arg(long, value_name = "A,B,C", value_parser = parse_channels)]
+    pub channels: Option<[u16; 3]>,
     /// Time of the first emission t_0, s after the first sample.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub first_emission: f64,
@@ -109,6 +130,7 @@ pub enum Threads {
 #[derive(Debug)]
 pub struct Settings {
     capture: PathBuf,
+    channels: Option<[u16; 3]>,
     ranging: RangingConfig,
     check: TripleCheck,
     format: Format,
@@ -205,6 +227,7 @@ impl Settings {
         };
         Ok(Settings {
             capture: a.capture,
+            channels: a.channels,
             ranging,
             check,
             format: a.format,
@@ -335,8 +358,12 @@ fn analyze(s: &Settings) -> CliResult {
     let name = s.capture.display().to_string();
     let in_err = |e: &dyn std::fmt::Display| CliError::new(format!("{name}: {e}"));
     // 1. The capture, validated before any output exists.
-    let mut reader =
-        CaptureReader::open(&s.capture, &s.ranging.waveform).map_err(|e| in_err(&e))?;
+    let options = ReadOptions {
+        channels: s.channels,
+        ..ReadOptions::default()
+    };
+    let mut reader = CaptureReader::open_with(&s.capture, &s.ranging.waveform, &options)
+        .map_err(|e| in_err(&e))?;
     let info = *reader.info();
     let config = RangingConfig {
         sample_rate_hz: f64::from(info.sample_rate_hz),

@@ -1,8 +1,12 @@
 //! NMEA 0183: reading the buoy GNSS, writing UUV fixes.
 //!
-//! - [`parse_sentence`] / [`GnssReader`]: `$--GGA`, `$--RMC`, `$--VTG`,
-//!   `$--HDT` from any talker (GP, GN, GL, HE, IN, …) and `$PSIMSSB`, with the
-//!   checksum verified. The reader counts bad sentences (checksum, format,
+//! - [`EpochAssembler`]: the sentence stream as time-stamped buoy epochs
+//!   (UTC date-time, position with quality/HDOP/GST sigmas, heading with
+//!   its kind), see [`epoch`].
+//! - [`parse_sentence`] / [`GnssReader`]: `$--GGA`, `$--GNS`, `$--RMC`,
+//!   `$--ZDA`, `$--VTG`, `$--HDT`, `$--THS`, `$--HDG`, `$--GST` from any
+//!   talker (GP, GN, GL, HE, IN, …) and `$PSIMSSB`, with the checksum
+//!   verified (`$$`-doubled starts accepted). The reader counts bad sentences (checksum, format,
 //!   unsupported, over-long) and never fails on them; it keeps the latest
 //!   buoy state ([`GnssReader::buoy_fix`]). Allocation-free, also on the
 //!   byte-stream path ([`GnssReader::push_bytes`]).
@@ -19,14 +23,22 @@
 //! the same sentences (`tests/nmea_crosscheck.rs`).
 
 mod checksum;
+pub mod epoch;
 mod fields;
+mod lines;
 mod read;
 mod reader;
 mod write;
 
 pub use checksum::{checksum, split_and_verify};
-pub use read::{
-    parse_sentence, Gga, Hdt, NmeaError, Rmc, Sentence, Ssb, SsbCoordinates, Talker, Vtg,
+pub use epoch::{
+    BuoyEpoch, EpochAssembler, EpochConfig, EpochCounters, Heading, HeadingKind, HeadingSource,
+    ModeSet, Position, PositionSigma, UntimedOrder, Velocity,
 };
-pub use reader::{GnssFix, GnssReader, NmeaCounters, MAX_SENTENCE_LEN};
+pub use lines::{LineSplitter, Piece};
+pub use read::{
+    parse_sentence, Gga, Gns, Gst, Hdg, Hdt, NmeaError, Rmc, Sentence, Ssb, SsbCoordinates, Talker,
+    Ths, Vtg, Zda,
+};
+pub use reader::{is_real_fix, GnssFix, GnssReader, NmeaCounters, MAX_SENTENCE_LEN};
 pub use write::{write_gga, write_gst, write_psimssb, NmeaWriterConfig, SentenceBuf};

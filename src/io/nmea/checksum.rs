@@ -8,16 +8,18 @@ pub fn checksum(body: &[u8]) -> u8 {
 }
 
 /// Splits `$BODY*HH` (surrounding whitespace and CR/LF allowed) into BODY
-/// after verifying the checksum.
+/// after verifying the checksum. Repeated start characters (`$$GNGGA,…`, as
+/// ST Teseo receivers write) count as one: the checksum covers BODY only.
 pub fn split_and_verify(line: &str) -> Result<&str, NmeaError> {
     let line = line.trim();
     if !line.is_ascii() {
         return Err(NmeaError::NotAscii);
     }
-    let rest = line
-        .strip_prefix('$')
-        .or_else(|| line.strip_prefix('!'))
-        .ok_or(NmeaError::MissingStart)?;
+    let rest = if line.starts_with('$') {
+        line.trim_start_matches('$')
+    } else {
+        line.strip_prefix('!').ok_or(NmeaError::MissingStart)?
+    };
     let star = rest.rfind('*').ok_or(NmeaError::MissingChecksum)?;
     let (body, tail) = (&rest[..star], &rest[star + 1..]);
     if tail.len() != 2 {
@@ -64,5 +66,10 @@ mod tests {
         // Lower-case hex is accepted.
         assert!(split_and_verify("$GPHDT,123.456,T*32").is_ok());
         assert!(split_and_verify("$HEHDT,274.07,T*19").is_ok());
+        // ST Teseo's doubled start (st-teseo-liv4f.log in gpsd's test logs).
+        assert_eq!(
+            split_and_verify("$$GNGSA,A,3,44,34,25,11,19,23,38,,,,,,2.5,1.7,1.8,4*3E"),
+            Ok("GNGSA,A,3,44,34,25,11,19,23,38,,,,,,2.5,1.7,1.8,4")
+        );
     }
 }

@@ -1,4 +1,4 @@
-//! Parsing one sentence: GGA, RMC, VTG, HDT and `$PSIMSSB`.
+//! Parsing one sentence: GGA, GNS, RMC, ZDA, VTG, HDT, THS, HDG, GST and `$PSIMSSB`.
 
 use super::checksum::split_and_verify;
 use super::fields::Fields;
@@ -154,6 +154,117 @@ pub struct Vtg {
     pub sog_knots: Option<f64>,
     /// Speed over ground, km/h.
     pub sog_kmh: Option<f64>,
+    /// FAA mode indicator (NMEA 2.3+): A, D, E, M, S, or N (not valid).
+    pub mode: Option<u8>,
+}
+
+/// `$--GNS`: multi-constellation fix data (NMEA 3.0+).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Gns {
+    /// UTC time of the fix, seconds since midnight.
+    pub time_s: Option<f64>,
+    /// Latitude, degrees.
+    pub lat_deg: Option<f64>,
+    /// Longitude, degrees.
+    pub lon_deg: Option<f64>,
+    /// The mode characters, one per constellation (GPS, GLONASS, Galileo,
+    /// BeiDou, …): N no fix, A autonomous, D differential, P precise, R RTK
+    /// fixed, F RTK float, E estimated, M manual, S simulator. Up to 8,
+    /// zero padded.
+    pub modes: [u8; 8],
+    /// Satellites in use.
+    pub satellites: Option<u32>,
+    /// HDOP.
+    pub hdop: Option<f64>,
+    /// Antenna altitude above the geoid, m.
+    pub alt_msl_m: Option<f64>,
+    /// Geoid separation, m.
+    pub geoid_separation_m: Option<f64>,
+}
+
+impl Gns {
+    /// The mode as a GGA quality digit: the best constellation's mode, R → 4,
+    /// F → 5, P → 3, D → 2, A → 1, E → 6, M → 7, S → 8, none / N → 0.
+    pub fn quality(&self) -> u8 {
+        let rank = |c: u8| match c {
+            b'R' => (7, 4),
+            b'F' => (6, 5),
+            b'P' => (5, 3),
+            b'D' => (4, 2),
+            b'A' => (3, 1),
+            b'E' => (2, 6),
+            b'M' => (1, 7),
+            b'S' => (1, 8),
+            _ => (0, 0),
+        };
+        self.modes
+            .iter()
+            .map(|&c| rank(c))
+            .max()
+            .map_or(0, |(_, q)| q)
+    }
+}
+
+/// `$--ZDA`: UTC date and time.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Zda {
+    /// UTC time, seconds since midnight.
+    pub time_s: Option<f64>,
+    /// UTC date (year, month, day), when all three fields are there.
+    pub date: Option<(i64, u32, u32)>,
+}
+
+/// `$--THS`: true heading and its mode (NMEA 4.0+).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Ths {
+    /// Heading, degrees true.
+    pub heading_deg: Option<f64>,
+    /// Mode: A autonomous, E estimated (dead reckoning), M manual input,
+    /// S simulator, V not valid.
+    pub mode: Option<u8>,
+}
+
+/// `$--HDG`: magnetic sensor heading with deviation and variation.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Hdg {
+    /// Magnetic sensor heading, degrees.
+    pub sensor_deg: Option<f64>,
+    /// Magnetic deviation, degrees (east positive).
+    pub deviation_deg: Option<f64>,
+    /// Magnetic variation, degrees (east positive).
+    pub variation_deg: Option<f64>,
+}
+
+impl Hdg {
+    /// True heading = sensor + deviation + variation (east positive), in
+    /// [0, 360); needs the sensor and the variation (deviation 0 when
+    /// absent). `None` without variation: a magnetic heading is not a true
+    /// heading.
+    pub fn true_heading_deg(&self) -> Option<f64> {
+        let h = self.sensor_deg? + self.deviation_deg.unwrap_or(0.0) + self.variation_deg?;
+        Some(h.rem_euclid(360.0))
+    }
+}
+
+/// `$--GST`: pseudorange error statistics (1σ).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Gst {
+    /// UTC time, seconds since midnight.
+    pub time_s: Option<f64>,
+    /// RMS of the pseudorange residuals, m.
+    pub rms_m: Option<f64>,
+    /// 1σ of the semi-major axis of the error ellipse, m.
+    pub semi_major_m: Option<f64>,
+    /// 1σ of the semi-minor axis, m.
+    pub semi_minor_m: Option<f64>,
+    /// Orientation of the semi-major axis, degrees from true north.
+    pub orientation_deg: Option<f64>,
+    /// 1σ latitude error, m.
+    pub lat_sigma_m: Option<f64>,
+    /// 1σ longitude error, m.
+    pub lon_sigma_m: Option<f64>,
+    /// 1σ altitude error, m.
+    pub alt_sigma_m: Option<f64>,
 }
 
 /// `$--HDT`: true heading.
@@ -223,6 +334,16 @@ pub enum Sentence {
     Vtg(Vtg),
     /// Heading.
     Hdt(Hdt),
+    /// Multi-constellation fix.
+    Gns(Gns),
+    /// Date and time.
+    Zda(Zda),
+    /// True heading with mode.
+    Ths(Ths),
+    /// Magnetic heading with deviation and variation.
+    Hdg(Hdg),
+    /// Position error statistics.
+    Gst(Gst),
     /// HiPAP USBL position.
     Ssb(Ssb),
 }
@@ -255,6 +376,11 @@ pub fn parse_sentence(line: &str) -> Result<(Talker, Sentence), NmeaError> {
         "RMC" => Sentence::Rmc(parse_rmc(rest)?),
         "VTG" => Sentence::Vtg(parse_vtg(rest)?),
         "HDT" => Sentence::Hdt(parse_hdt(rest)?),
+        "GNS" => Sentence::Gns(parse_gns(rest)?),
+        "ZDA" => Sentence::Zda(parse_zda(rest)?),
+        "THS" => Sentence::Ths(parse_ths(rest)?),
+        "HDG" => Sentence::Hdg(parse_hdg(rest)?),
+        "GST" => Sentence::Gst(parse_gst(rest)?),
         _ => return Err(unsupported()),
     };
     Ok((talker, s))
@@ -353,11 +479,153 @@ fn parse_vtg(rest: &str) -> Result<Vtg, NmeaError> {
     f.unit("speed knots unit", b'N')?;
     let sog_kmh = f.opt_f64("speed km/h")?;
     f.unit("speed km/h unit", b'K')?;
+    let mode = f.opt_char("mode").unwrap_or(None);
     Ok(Vtg {
         cog_true_deg,
         cog_magnetic_deg,
         sog_knots,
         sog_kmh,
+        mode,
+    })
+}
+
+fn bad(sentence: &'static str, field: &'static str, index: usize) -> NmeaError {
+    NmeaError::BadField {
+        sentence,
+        field,
+        index,
+    }
+}
+
+fn heading_in_range(h: Option<f64>, sentence: &'static str, index: usize) -> Result<(), NmeaError> {
+    if h.is_some_and(|h| !(0.0..=360.0).contains(&h)) {
+        return Err(bad(sentence, "heading", index));
+    }
+    Ok(())
+}
+
+fn parse_gns(rest: &str) -> Result<Gns, NmeaError> {
+    let mut f = Fields::new("GNS", rest);
+    let time_s = f.opt_time("time")?;
+    let lat_deg = f.opt_coordinate("latitude", 2, b'N', b'S')?;
+    let lon_deg = f.opt_coordinate("longitude", 3, b'E', b'W')?;
+    let (m, i) = f.next_raw();
+    if m.len() > 8 || !m.bytes().all(|c| c.is_ascii_uppercase()) {
+        return Err(bad("GNS", "mode", i));
+    }
+    let mut modes = [0u8; 8];
+    for (d, c) in modes.iter_mut().zip(m.bytes()) {
+        *d = c;
+    }
+    let satellites = f.opt_f64("satellites")?;
+    if satellites.is_some_and(|n| n < 0.0 || n.fract() != 0.0 || n > 999.0) {
+        return Err(bad("GNS", "satellites", 6));
+    }
+    let hdop = f.opt_f64("hdop")?;
+    let alt_msl_m = f.opt_f64("altitude")?;
+    let geoid_separation_m = f.opt_f64("geoid separation")?;
+    Ok(Gns {
+        time_s,
+        lat_deg,
+        lon_deg,
+        modes,
+        satellites: satellites.map(|n| n as u32),
+        hdop,
+        alt_msl_m,
+        geoid_separation_m,
+    })
+}
+
+fn parse_zda(rest: &str) -> Result<Zda, NmeaError> {
+    let mut f = Fields::new("ZDA", rest);
+    let time_s = f.opt_time("time")?;
+    let mut int = |name: &'static str, lo: u32, hi: u32| -> Result<Option<u32>, NmeaError> {
+        let (s, i) = f.next_raw();
+        if s.is_empty() {
+            return Ok(None);
+        }
+        match s.parse::<u32>() {
+            Ok(v) if (lo..=hi).contains(&v) => Ok(Some(v)),
+            _ => Err(bad("ZDA", name, i)),
+        }
+    };
+    let day = int("day", 1, 31)?;
+    let month = int("month", 1, 12)?;
+    let year = int("year", 1980, 9999)?;
+    let date = match (year, month, day) {
+        (Some(y), Some(m), Some(d)) => {
+            // Reject 31 April and the like: the day must survive a round trip.
+            let days = crate::geo::time::days_from_civil(i64::from(y), m, d);
+            if crate::geo::time::civil_from_days(days) != (i64::from(y), m, d) {
+                return Err(bad("ZDA", "day", 2));
+            }
+            Some((i64::from(y), m, d))
+        }
+        _ => None,
+    };
+    Ok(Zda { time_s, date })
+}
+
+fn parse_ths(rest: &str) -> Result<Ths, NmeaError> {
+    let mut f = Fields::new("THS", rest);
+    let heading_deg = f.opt_f64("heading")?;
+    heading_in_range(heading_deg, "THS", 1)?;
+    let mode = f.opt_char("mode")?;
+    Ok(Ths { heading_deg, mode })
+}
+
+fn parse_hdg(rest: &str) -> Result<Hdg, NmeaError> {
+    let mut f = Fields::new("HDG", rest);
+    let sensor_deg = f.opt_f64("sensor heading")?;
+    heading_in_range(sensor_deg, "HDG", 1)?;
+    let mut signed = |name: &'static str| -> Result<Option<f64>, NmeaError> {
+        let v = f.opt_f64(name)?;
+        let (d, i) = f.next_raw();
+        match (v, d) {
+            (None, _) => Ok(None),
+            (Some(v), "E") => Ok(Some(v)),
+            (Some(v), "W") => Ok(Some(-v)),
+            (Some(_), _) => Err(bad("HDG", name, i)),
+        }
+    };
+    let deviation_deg = signed("deviation")?;
+    let variation_deg = signed("variation")?;
+    Ok(Hdg {
+        sensor_deg,
+        deviation_deg,
+        variation_deg,
+    })
+}
+
+fn parse_gst(rest: &str) -> Result<Gst, NmeaError> {
+    let mut f = Fields::new("GST", rest);
+    let time_s = f.opt_time("time")?;
+    const NAMES: [&str; 7] = [
+        "rms",
+        "semi-major sigma",
+        "semi-minor sigma",
+        "orientation",
+        "latitude sigma",
+        "longitude sigma",
+        "altitude sigma",
+    ];
+    let mut v = [None; 7];
+    for (k, name) in NAMES.iter().enumerate() {
+        v[k] = f.opt_f64(name)?;
+        // Every field but the orientation is a standard deviation (≥ 0).
+        if k != 3 && v[k].is_some_and(|x: f64| x < 0.0) {
+            return Err(bad("GST", name, k + 2));
+        }
+    }
+    Ok(Gst {
+        time_s,
+        rms_m: v[0],
+        semi_major_m: v[1],
+        semi_minor_m: v[2],
+        orientation_deg: v[3],
+        lat_sigma_m: v[4],
+        lon_sigma_m: v[5],
+        alt_sigma_m: v[6],
     })
 }
 
@@ -365,13 +633,7 @@ fn parse_hdt(rest: &str) -> Result<Hdt, NmeaError> {
     let mut f = Fields::new("HDT", rest);
     let heading_deg = f.opt_f64("heading")?;
     f.unit("heading unit", b'T')?;
-    if heading_deg.is_some_and(|h| !(0.0..=360.0).contains(&h)) {
-        return Err(NmeaError::BadField {
-            sentence: "HDT",
-            field: "heading",
-            index: 1,
-        });
-    }
+    heading_in_range(heading_deg, "HDT", 1)?;
     Ok(Hdt { heading_deg })
 }
 
@@ -474,7 +736,8 @@ mod tests {
                 cog_true_deg: Some(54.7),
                 cog_magnetic_deg: Some(34.4),
                 sog_knots: Some(5.5),
-                sog_kmh: Some(10.2)
+                sog_kmh: Some(10.2),
+                mode: None,
             })
         );
         let (t, s) = parse_sentence("$HEHDT,274.07,T*19").unwrap();

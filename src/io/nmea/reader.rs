@@ -1,14 +1,13 @@
 //! A stateful reader of the buoy's GNSS stream: counts bad sentences, keeps
 //! the latest position, heading and velocity.
 
+use super::lines::{LineSplitter, Piece};
 use super::read::{parse_sentence, Gga, NmeaError, Sentence};
 use crate::geo::ellipsoid::Ellipsoid;
 use crate::geo::geodesic::direct;
 use crate::geo::{Attitude, BuoyState, GeoError, GeodeticPosition, UtcTime};
 
-/// Longest line the byte-stream path buffers (NMEA's own limit is 82
-/// characters; HiPAP and RTK receivers exceed it a little).
-pub const MAX_SENTENCE_LEN: usize = 160;
+pub use super::lines::MAX_SENTENCE_LEN;
 
 /// What the reader has seen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -21,14 +20,40 @@ pub struct NmeaCounters {
     pub malformed: u64,
     /// Valid sentences of types this reader does not use (GSV, GSA, …).
     pub unsupported: u64,
-    /// Lines longer than [`MAX_SENTENCE_LEN`] (byte-stream path).
+    /// Non-proprietary sentences longer than [`MAX_SENTENCE_LEN`].
     pub too_long: u64,
+    /// Lines with bytes outside any sentence (comments, binary, text).
+    pub garbage: u64,
+    /// Proprietary sentences (`$P…`) longer than [`MAX_SENTENCE_LEN`]:
+    /// vendors' status dumps, skipped, not bad.
+    pub skipped_proprietary: u64,
 }
 
 impl NmeaCounters {
-    /// All rejected sentences (checksum + malformed + too long).
+    /// All rejected sentences and lines (checksum + malformed + too long + garbage).
     pub fn bad(&self) -> u64 {
-        self.checksum_errors + self.malformed + self.too_long
+        self.checksum_errors + self.malformed + self.too_long + self.garbage
+    }
+
+    /// Counts a piece the splitter rejected, or a sentence parse error.
+    pub(crate) fn count_piece(&mut self, p: &Piece<'_>) {
+        match p {
+            Piece::Sentence(_) => {}
+            Piece::TooLong { proprietary: true } => self.skipped_proprietary += 1,
+            Piece::TooLong { proprietary: false } => self.too_long += 1,
+            Piece::NotAscii => self.malformed += 1,
+            Piece::Garbage => self.garbage += 1,
+        }
+    }
+
+    /// Counts why a sentence was rejected.
+    pub(crate) fn count_error(&mut self, e: NmeaError) {
+        match e {
+            NmeaError::ChecksumMismatch { .. } => self.checksum_errors += 1,
+            NmeaError::Unsupported { .. } => self.unsupported += 1,
+            NmeaError::TooLong { .. } => self.too_long += 1,
+            _ => self.malformed += 1,
+        }
     }
 }
 
@@ -132,17 +157,23 @@ impl GnssFix {
 }
 
 /// Reads NMEA lines or raw bytes; never fails on bad input, counts it.
+///
+/// Keeps the latest state: position from GGA or GNS, date from RMC or ZDA,
+/// heading from HDT (an empty HDT clears it), speed and course from RMC
+/// (status A) or VTG (mode not N). For time-stamped epochs with headings
+/// of every kind, fix-quality rules and maximum ages, use
+/// [`EpochAssembler`](super::EpochAssembler).
 #[derive(Clone, Debug)]
 pub struct GnssReader {
     counters: NmeaCounters,
     gga: Option<Gga>,
     date: Option<(i64, u32, u32)>,
+    /// Time of day and status of the latest RMC.
+    rmc: Option<(Option<f64>, bool)>,
     heading_deg: Option<f64>,
     sog_m_s: Option<f64>,
     cog_deg: Option<f64>,
-    line: [u8; MAX_SENTENCE_LEN],
-    len: usize,
-    overflow: bool,
+    splitter: LineSplitter,
 }
 
 impl Default for GnssReader {
@@ -153,6 +184,12 @@ impl Default for GnssReader {
 
 const KNOT_M_S: f64 = 1852.0 / 3600.0;
 
+/// Whether a GGA quality digit is a real fix: not 0 (invalid), 6
+/// (estimated / dead reckoning), 7 (manual input) or 8 (simulator).
+pub fn is_real_fix(quality: u8) -> bool {
+    !matches!(quality, 0 | 6 | 7 | 8)
+}
+
 impl GnssReader {
     /// An empty reader.
     pub fn new() -> Self {
@@ -160,12 +197,11 @@ impl GnssReader {
             counters: NmeaCounters::default(),
             gga: None,
             date: None,
+            rmc: None,
             heading_deg: None,
             sog_m_s: None,
             cog_deg: None,
-            line: [0; MAX_SENTENCE_LEN],
-            len: 0,
-            overflow: false,
+            splitter: LineSplitter::new(),
         }
     }
 
@@ -174,112 +210,101 @@ impl GnssReader {
         self.counters
     }
 
-    /// Parses one line, updates the state and returns the sentence, or
-    /// returns `None` and counts why it was rejected.
+    /// Parses one line (through the same splitter as [`GnssReader::push_bytes`],
+    /// so both agree), updates the state and returns its last good sentence,
+    /// or `None` and counts why it was rejected.
     pub fn push_line(&mut self, line: &str) -> Option<Sentence> {
-        match parse_sentence(line) {
-            Ok((_, s)) => {
-                self.counters.ok += 1;
-                self.apply(&s);
-                Some(s)
-            }
-            Err(e) => {
-                self.count(e);
-                None
-            }
-        }
+        self.push_line_verbose(line).ok()
     }
 
     /// Parses one line and returns the error too (for logging); the state
-    /// and counters update as in [`GnssReader::push_line`].
+    /// and counters update as in [`GnssReader::push_line`]. A line without
+    /// any sentence gives [`NmeaError::MissingStart`].
     pub fn push_line_verbose(&mut self, line: &str) -> Result<Sentence, NmeaError> {
-        match parse_sentence(line) {
-            Ok((_, s)) => {
-                self.counters.ok += 1;
-                self.apply(&s);
-                Ok(s)
+        let mut result = Err(NmeaError::MissingStart);
+        let mut splitter = core::mem::take(&mut self.splitter);
+        splitter.push_line(line, &mut |p| {
+            if let Some(r) = self.piece(p) {
+                result = r;
             }
-            Err(e) => {
-                self.count(e);
-                Err(e)
-            }
-        }
+        });
+        self.splitter = splitter;
+        result
     }
 
     /// Feeds raw bytes from a serial port or socket in any chunking; calls
     /// `sink` for each good sentence. A `$` starts a new sentence (resyncs
     /// after garbage), CR or LF ends one. No allocation.
     pub fn push_bytes(&mut self, bytes: &[u8], sink: &mut impl FnMut(&Sentence)) {
-        for &b in bytes {
-            match b {
-                b'\r' | b'\n' => self.end_line(sink),
-                b'$' | b'!' => {
-                    if self.len > 0 || self.overflow {
-                        // A new start inside a line: the old one was cut short.
-                        self.end_line(sink);
-                    }
-                    self.put(b);
-                }
-                _ => {
-                    if self.len > 0 || self.overflow {
-                        self.put(b);
-                    }
-                    // Bytes outside a sentence (noise) are skipped.
-                }
+        let mut splitter = core::mem::take(&mut self.splitter);
+        splitter.push(bytes, &mut |p| {
+            if let Some(Ok(s)) = self.piece(p) {
+                sink(&s);
             }
-        }
+        });
+        self.splitter = splitter;
     }
 
-    fn put(&mut self, b: u8) {
-        if self.len < MAX_SENTENCE_LEN {
-            self.line[self.len] = b;
-            self.len += 1;
-        } else {
-            self.overflow = true;
-        }
-    }
-
-    fn end_line(&mut self, sink: &mut impl FnMut(&Sentence)) {
-        if self.overflow {
-            self.counters.too_long += 1;
-        } else if self.len > 0 {
-            let line = self.line;
-            let len = self.len;
-            match core::str::from_utf8(&line[..len]) {
-                Ok(s) => {
-                    if let Some(sentence) = self.push_line(s) {
-                        sink(&sentence);
-                    }
-                }
-                Err(_) => self.counters.malformed += 1,
+    fn piece(&mut self, p: Piece<'_>) -> Option<Result<Sentence, NmeaError>> {
+        self.counters.count_piece(&p);
+        let Piece::Sentence(line) = p else {
+            return match p {
+                Piece::TooLong { .. } => Some(Err(NmeaError::TooLong {
+                    len: MAX_SENTENCE_LEN + 1,
+                    max: MAX_SENTENCE_LEN,
+                })),
+                Piece::NotAscii => Some(Err(NmeaError::NotAscii)),
+                _ => None,
+            };
+        };
+        Some(match parse_sentence(line) {
+            Ok((_, s)) => {
+                self.counters.ok += 1;
+                self.apply(&s);
+                Ok(s)
             }
-        }
-        self.len = 0;
-        self.overflow = false;
-    }
-
-    fn count(&mut self, e: NmeaError) {
-        match e {
-            NmeaError::ChecksumMismatch { .. } => self.counters.checksum_errors += 1,
-            NmeaError::Unsupported { .. } => self.counters.unsupported += 1,
-            NmeaError::TooLong { .. } => self.counters.too_long += 1,
-            _ => self.counters.malformed += 1,
-        }
+            Err(e) => {
+                self.counters.count_error(e);
+                Err(e)
+            }
+        })
     }
 
     fn apply(&mut self, s: &Sentence) {
         match s {
             Sentence::Gga(g) => self.gga = Some(*g),
+            Sentence::Gns(g) => {
+                self.gga = Some(Gga {
+                    time_s: g.time_s,
+                    lat_deg: g.lat_deg,
+                    lon_deg: g.lon_deg,
+                    quality: g.quality(),
+                    satellites: g.satellites,
+                    hdop: g.hdop,
+                    alt_msl_m: g.alt_msl_m,
+                    geoid_separation_m: g.geoid_separation_m,
+                    dgps_age_s: None,
+                })
+            }
             Sentence::Rmc(r) => {
                 if r.date.is_some() {
                     self.date = r.date;
                 }
+                self.rmc = Some((r.time_s, r.valid));
                 if r.valid {
                     self.sog_m_s = r.sog_knots.map(|k| k * KNOT_M_S).or(self.sog_m_s);
                     self.cog_deg = r.cog_deg.or(self.cog_deg);
                 }
             }
+            Sentence::Zda(z) => {
+                if z.date.is_some() {
+                    self.date = z.date;
+                }
+            }
             Sentence::Vtg(v) => {
+                if v.mode == Some(b'N') {
+                    return;
+                }
                 let sog = v
                     .sog_knots
                     .map(|k| k * KNOT_M_S)
@@ -287,16 +312,24 @@ impl GnssReader {
                 self.sog_m_s = sog.or(self.sog_m_s);
                 self.cog_deg = v.cog_true_deg.or(self.cog_deg);
             }
-            Sentence::Hdt(h) => self.heading_deg = h.heading_deg.or(self.heading_deg),
-            Sentence::Ssb(_) => {}
+            // An empty HDT says the heading is gone.
+            Sentence::Hdt(h) => self.heading_deg = h.heading_deg,
+            Sentence::Ths(_) | Sentence::Hdg(_) | Sentence::Gst(_) | Sentence::Ssb(_) => {}
         }
     }
 
-    /// The latest buoy fix: needs a GGA with quality > 0 and a position.
+    /// The latest buoy fix: needs a GGA (or GNS) that is a real fix
+    /// ([`is_real_fix`]: not quality 0, 6, 7 or 8) with a position, and not
+    /// contradicted by an RMC of the same time with status V.
     pub fn buoy_fix(&self) -> Option<GnssFix> {
         let g = self.gga?;
-        if g.quality == 0 {
+        if !is_real_fix(g.quality) {
             return None;
+        }
+        if let Some((t, false)) = self.rmc {
+            if t.is_some() && t == g.time_s {
+                return None;
+            }
         }
         Some(GnssFix {
             time_s: g.time_s,

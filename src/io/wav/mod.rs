@@ -1,9 +1,12 @@
-//! Three-channel hydrophone captures as WAV files.
+//! Hydrophone captures as WAV files: RIFF or RF64, 3 channels chosen from
+//! 3 or more, with the broadcast-wave start time.
 
+pub mod header;
 pub mod read;
 pub mod write;
 
+pub use header::{Bext, WavContainer, WavHeader};
 pub use read::{
-    Block, CaptureInfo, CaptureReader, SampleEncoding, WavReadError, CAPTURE_CHANNELS,
-    DEFAULT_BLOCK_FRAMES,
+    read_wav_header, Block, CaptureInfo, CaptureReader, ReadOptions, SampleEncoding, WavReadError,
+    CAPTURE_CHANNELS, DEFAULT_BLOCK_FRAMES,
 };

@@ -1,12 +1,15 @@
-//! Streaming, validated reading of 3-channel WAV captures.
+//! Streaming, validated reading of hydrophone captures: three channels
+//! (A, B, C) chosen from a WAV file of 3 or more.
 //!
-//! [`CaptureReader`] uses `hound` to parse and validate the header, then
-//! hands out the data chunk in blocks of interleaved frames (A, B, C, A, B,
-//! C, …) from one buffer allocated at open time, so memory stays flat however
-//! long the capture is:
+//! [`CaptureReader`] parses the header itself ([`header`](super::header):
+//! RIFF and RF64/BW64, pad bytes after odd-length chunks, chunks in any
+//! order before `data`, WAVE_FORMAT_EXTENSIBLE, the broadcast-wave `bext`
+//! start time), then hands out the data chunk in blocks of interleaved
+//! frames (A, B, C, A, B, C, …) from buffers allocated at open time, so
+//! memory stays flat however long the capture is.
 //!
-//! Every encoding hound decodes is decoded in bulk: the raw bytes of a block
-//! are read into a byte buffer allocated once and converted with
+//! Every supported encoding is decoded in bulk: the raw bytes of a block are
+//! read into a byte buffer allocated once and converted with
 //! `from_le_bytes`, exactly as hound's per-sample iterator would (see
 //! `decode.rs`; several times faster than the iterator, see
 //! `docs/analyze.md`):
@@ -17,23 +20,29 @@
 //!   2^−(bits−1) to full scale ±1.0, and 32-bit IEEE float gives
 //!   [`Block::F32`] unchanged.
 //!
-//! hound parses the header (plain PCM, IEEE float or WAVE_FORMAT_EXTENSIBLE
-//! fmt chunks, other chunks before `data` skipped); the container size is
-//! taken from what hound itself derived (the data chunk's byte length over
-//! its sample count), so the bulk decoder and hound can never disagree on
-//! it. Combinations hound's decoder refuses (e.g. 16 valid bits in a 4-byte
-//! container) are refused up front as [`WavReadError::UnsupportedFormat`].
+//! Anything else is refused up front with its encoding named
+//! ([`WavReadError::UnsupportedFormat`]: "unsupported encoding IMA ADPCM",
+//! "… µ-law", "… 64-bit float", "… 12-bit PCM", "… big-endian RIFX", …).
+//!
+//! Channels: a 3-channel file is read as A, B, C = channels 0, 1, 2; a wider
+//! one (recorders have 4 or 8) needs [`ReadOptions::channels`], and
+//! [`ReadOptions::aux_channel`] hands out one more channel (e.g. the GNSS
+//! PPS) as f32 beside each block ([`CaptureReader::next_block_with_aux`]).
+//! A 3-channel file read as 0, 1, 2 without an aux channel takes the
+//! unchanged fast path (no gathering).
 //!
 //! Before any sample is handed out the reader checks what it can: the file
-//! is a RIFF/WAVE file, it has exactly 3 channels, the sample rate can carry
-//! the beacon's pulse ([`Waveform::validate_for_rate`]), the data chunk is not
+//! is a WAVE file, the channels exist, the sample rate can carry the
+//! beacon's pulse ([`Waveform::validate_for_rate`]), the data chunk is not
 //! empty, and — when the total length of the source is known (files) — that
 //! the data chunk the header declares is all there. A source that ends early
 //! anyway is reported as [`WavReadError::EndedEarly`] on the block that hits
 //! the end.
 
-mod decode;
+pub(super) mod decode;
 
+use super::header::{layout_of, read_header, Bext, HeaderSource, WavContainer, WavHeader};
+use crate::geo::UtcTime;
 use crate::waveform::{Waveform, WaveformError};
 use decode::Layout;
 use std::fmt;
@@ -41,7 +50,7 @@ use std::fs::File;
 use std::io::{self, BufReader, Read};
 use std::path::Path;
 
-/// Number of channels a capture must have (hydrophones A, B, C).
+/// Number of channels a capture hands out (hydrophones A, B, C).
 pub const CAPTURE_CHANNELS: u16 = 3;
 
 /// Default block size, frames (one frame = one sample of each of the 3 channels).
@@ -68,6 +77,30 @@ impl fmt::Display for SampleEncoding {
     }
 }
 
+/// Which channels of the file to read, and how many frames per block.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// File channels (0-based) of hydrophones A, B, C; `None` reads a
+    /// 3-channel file as 0, 1, 2 and refuses a wider one (which three is
+    /// the user's call: recorders have 4 or 8).
+    pub channels: Option<[u16; 3]>,
+    /// One more file channel handed out beside each block as f32 full scale
+    /// ±1.0 (the GNSS PPS, for disciplining the sample clock).
+    pub aux_channel: Option<u16>,
+    /// Maximum frames per block (at least 1).
+    pub block_frames: usize,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            channels: None,
+            aux_channel: None,
+            block_frames: DEFAULT_BLOCK_FRAMES,
+        }
+    }
+}
+
 /// What the header of a capture says, after validation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CaptureInfo {
@@ -81,6 +114,16 @@ pub struct CaptureInfo {
     pub frames: u64,
     /// Byte offset of the first sample of the data chunk.
     pub data_offset_bytes: u64,
+    /// RIFF or RF64.
+    pub container: WavContainer,
+    /// Channels in the file.
+    pub file_channels: u16,
+    /// The file channels read as hydrophones A, B, C.
+    pub channels: [u16; 3],
+    /// The extra channel handed out beside each block, if any.
+    pub aux_channel: Option<u16>,
+    /// The broadcast-wave `bext` timing, when the file has one.
+    pub bext: Option<Bext>,
 }
 
 impl CaptureInfo {
@@ -91,10 +134,16 @@ impl CaptureInfo {
 
     /// Length of the data chunk, bytes.
     pub fn data_len_bytes(&self) -> u64 {
-        self.frames * u64::from(CAPTURE_CHANNELS) * u64::from(self.bytes_per_sample)
+        self.frames * u64::from(self.file_channels) * u64::from(self.bytes_per_sample)
+    }
+
+    /// UTC time of the first sample from the `bext` chunk
+    /// ([`Bext::start_utc`]: OriginationDate + TimeReference / sample rate,
+    /// or + OriginationTime when TimeReference is 0), `None` without one.
+    pub fn start_utc(&self) -> Option<UtcTime> {
+        self.bext?.start_utc(self.sample_rate_hz)
     }
 }
-
 /// Why a capture cannot be read.
 #[derive(Debug)]
 pub enum WavReadError {
@@ -114,18 +163,37 @@ pub enum WavReadError {
     TruncatedHeader,
     /// The header is a WAVE header but is inconsistent.
     Malformed {
-        /// What is inconsistent (hound's wording).
+        /// What is inconsistent.
         reason: &'static str,
     },
-    /// A WAVE encoding hound cannot decode (ADPCM, A-law, 64-bit float, …).
+    /// An encoding this reader does not decode, named: "IMA ADPCM (format
+    /// tag 0x0011)", "µ-law …", "A-law …", "64-bit float", "12-bit PCM",
+    /// "20-bit PCM", "big-endian RIFX", …
     UnsupportedFormat {
-        /// What is unsupported.
+        /// The encoding.
         reason: &'static str,
     },
-    /// A capture must have exactly 3 channels (A, B, C).
+    /// Fewer than 3 channels: a capture needs hydrophones A, B, C.
     WrongChannelCount {
         /// Channels in the file.
         channels: u16,
+    },
+    /// More than 3 channels and no selection ([`ReadOptions::channels`]).
+    ChannelsNeeded {
+        /// Channels in the file.
+        channels: u16,
+    },
+    /// A selected channel is not in the file.
+    NoSuchChannel {
+        /// The selected channel (0-based).
+        channel: u16,
+        /// Channels in the file.
+        channels: u16,
+    },
+    /// A channel is selected twice (hydrophones and aux must differ).
+    DuplicateChannel {
+        /// The channel (0-based).
+        channel: u16,
     },
     /// The sample rate cannot carry the beacon's pulse.
     SampleRateTooLow {
@@ -170,12 +238,24 @@ impl fmt::Display for WavReadError {
             }
             WavReadError::Malformed { reason } => write!(f, "malformed WAV header: {reason}"),
             WavReadError::UnsupportedFormat { reason } => {
-                write!(f, "unsupported WAV encoding: {reason}")
+                write!(f, "unsupported encoding {reason}")
             }
             WavReadError::WrongChannelCount { channels } => write!(
                 f,
-                "has {channels} channel(s); a capture needs exactly 3 (hydrophones A, B, C)"
+                "has {channels} channel(s); a capture needs 3 (hydrophones A, B, C)"
             ),
+            WavReadError::ChannelsNeeded { channels } => write!(
+                f,
+                "has {channels} channels: choose the hydrophones A, B, C (e.g. --channels 0,1,2)"
+            ),
+            WavReadError::NoSuchChannel { channel, channels } => write!(
+                f,
+                "channel {channel} does not exist: the file has {channels} (0 to {})",
+                channels.saturating_sub(1)
+            ),
+            WavReadError::DuplicateChannel { channel } => {
+                write!(f, "channel {channel} is selected twice")
+            }
             WavReadError::SampleRateTooLow {
                 sample_rate_hz,
                 min_hz,
@@ -240,98 +320,63 @@ impl Block<'_> {
     }
 }
 
-/// Counts the bytes hound consumes while parsing the header and keeps the
-/// last four of them: when hound returns, those are the length field of the
-/// data chunk's header (hound reads nothing after it).
-struct CountingReader<R> {
-    inner: R,
-    count: u64,
-    tail: [u8; 4],
-}
-
-impl<R: Read> Read for CountingReader<R> {
-    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
-        let n = self.inner.read(buf)?;
-        self.count += n as u64;
-        for &b in &buf[n.saturating_sub(4)..n] {
-            self.tail = [self.tail[1], self.tail[2], self.tail[3], b];
-        }
-        Ok(n)
-    }
-}
-
-/// The stream after the 12 bytes checked up front.
-type Source<R> = io::Chain<io::Cursor<[u8; 12]>, R>;
-
-/// The bulk decoder: raw bytes of one block, and the decoded samples.
-struct Decoder<R> {
-    source: R,
-    layout: Layout,
-    bytes: Vec<u8>,
-    out: Out,
-}
-
 /// The decoded block buffer: raw counts for 16-bit PCM, f32 otherwise.
 enum Out {
     I16(Vec<i16>),
     F32(Vec<f32>),
 }
 
-/// A validated 3-channel capture, read block by block with buffers allocated once.
+/// Where the hydrophone bytes of a file frame are, when they must be gathered.
+#[derive(Clone, Copy)]
+struct Gather {
+    /// Bytes per file frame.
+    frame_bytes: usize,
+    /// Byte offsets of A, B, C within a file frame.
+    offsets: [usize; 3],
+}
+
+/// A validated capture, read block by block with buffers allocated once.
 pub struct CaptureReader<R> {
     info: CaptureInfo,
     block_frames: usize,
     frames_read: u64,
-    decoder: Decoder<Source<R>>,
+    source: HeaderSource<R>,
+    layout: Layout,
+    /// Raw bytes of one block of file frames.
+    raw: Vec<u8>,
+    /// `Some` when the hydrophone channels are gathered from wider frames.
+    gather: Option<Gather>,
+    /// The gathered 3-channel bytes (empty without gathering).
+    picked: Vec<u8>,
+    out: Out,
+    /// Byte offset of the aux channel in a file frame, its bytes and samples.
+    aux: Option<(usize, Vec<u8>, Vec<f32>)>,
 }
 
 impl CaptureReader<BufReader<File>> {
     /// Opens and validates the capture at `path` against the beacon's pulse
-    /// (the sample rate must carry it). Blocks of [`DEFAULT_BLOCK_FRAMES`].
-    /// The file is buffered with 8 KiB for the header; bulk block reads are
-    /// larger than that and bypass the buffer (no extra copy).
+    /// (the sample rate must carry it): a 3-channel file, blocks of
+    /// [`DEFAULT_BLOCK_FRAMES`]. See [`CaptureReader::open_with`].
     pub fn open(path: impl AsRef<Path>, waveform: &Waveform) -> Result<Self, WavReadError> {
+        Self::open_with(path, waveform, &ReadOptions::default())
+    }
+
+    /// Opens the capture at `path` with a channel selection. The file is
+    /// buffered with 8 KiB for the header; bulk block reads are larger than
+    /// that and bypass the buffer (no extra copy).
+    pub fn open_with(
+        path: impl AsRef<Path>,
+        waveform: &Waveform,
+        options: &ReadOptions,
+    ) -> Result<Self, WavReadError> {
         let file = File::open(path.as_ref())?;
         let len = file.metadata()?.len();
-        CaptureReader::from_reader(
+        CaptureReader::from_reader_with(
             BufReader::with_capacity(8 << 10, file),
             Some(len),
             waveform,
-            DEFAULT_BLOCK_FRAMES,
+            options,
         )
-    }
-}
-
-fn map_hound(e: hound::Error) -> WavReadError {
-    match e {
-        hound::Error::IoError(source) => {
-            // hound reports a short read as UnexpectedEof (read_exact) or as
-            // "Failed to read enough bytes" (skipping a chunk).
-            if matches!(
-                source.kind(),
-                io::ErrorKind::UnexpectedEof | io::ErrorKind::Other
-            ) {
-                WavReadError::TruncatedHeader
-            } else {
-                WavReadError::Io { source }
-            }
-        }
-        hound::Error::FormatError(reason) => match reason {
-            "no RIFF tag found" | "no WAVE tag found" => WavReadError::NotWav { reason },
-            _ => WavReadError::Malformed { reason },
-        },
-        hound::Error::Unsupported => WavReadError::UnsupportedFormat {
-            reason: "format tag or sub-format not supported (PCM and IEEE float only)",
-        },
-        hound::Error::TooWide => WavReadError::UnsupportedFormat {
-            reason: "samples wider than 32 bits",
-        },
-        hound::Error::InvalidSampleFormat => WavReadError::UnsupportedFormat {
-            reason: "sample format does not match its bit depth",
-        },
-        hound::Error::UnfinishedSample => WavReadError::Malformed {
-            reason: "partial frame",
-        },
     }
 }
 
@@ -349,18 +394,77 @@ fn read_full<R: Read>(source: &mut R, buf: &mut [u8]) -> io::Result<usize> {
     Ok(filled)
 }
 
+/// Reads only the header of a WAV source (any channel count, any encoding
+/// the header parser names): for probing a file before choosing channels.
+pub fn read_wav_header<R: Read>(source: R) -> Result<WavHeader, WavReadError> {
+    read_header(&mut HeaderSource::new(source))
+}
+
+/// The hydrophone and aux channels for a file of `file_channels`.
+fn select(
+    file_channels: u16,
+    options: &ReadOptions,
+) -> Result<([u16; 3], Option<u16>), WavReadError> {
+    let channels = match options.channels {
+        Some(c) => c,
+        None if file_channels == CAPTURE_CHANNELS => [0, 1, 2],
+        None if file_channels < CAPTURE_CHANNELS => {
+            return Err(WavReadError::WrongChannelCount {
+                channels: file_channels,
+            })
+        }
+        None => {
+            return Err(WavReadError::ChannelsNeeded {
+                channels: file_channels,
+            })
+        }
+    };
+    for (k, &c) in channels
+        .iter()
+        .chain(options.aux_channel.iter())
+        .enumerate()
+    {
+        if c >= file_channels {
+            return Err(WavReadError::NoSuchChannel {
+                channel: c,
+                channels: file_channels,
+            });
+        }
+        if channels[..k.min(3)].contains(&c) {
+            return Err(WavReadError::DuplicateChannel { channel: c });
+        }
+    }
+    Ok((channels, options.aux_channel))
+}
+
 impl<R: Read> CaptureReader<R> {
     /// Validates the header read from `source` and prepares to stream the
-    /// data in blocks of `block_frames` frames (at least 1).
-    ///
-    /// `total_len_bytes` is the length of the whole source when known (a
-    /// file's size): with it a truncated capture is rejected here, before any
-    /// sample is produced.
+    /// data of a 3-channel file in blocks of `block_frames` frames (at least
+    /// 1). See [`CaptureReader::from_reader_with`].
     pub fn from_reader(
         source: R,
         total_len_bytes: Option<u64>,
         waveform: &Waveform,
         block_frames: usize,
+    ) -> Result<Self, WavReadError> {
+        let options = ReadOptions {
+            block_frames,
+            ..ReadOptions::default()
+        };
+        Self::from_reader_with(source, total_len_bytes, waveform, &options)
+    }
+
+    /// Validates the header read from `source` and prepares to stream the
+    /// channels `options` selects.
+    ///
+    /// `total_len_bytes` is the length of the whole source when known (a
+    /// file's size): with it a truncated capture is rejected here, before any
+    /// sample is read.
+    pub fn from_reader_with(
+        source: R,
+        total_len_bytes: Option<u64>,
+        waveform: &Waveform,
+        options: &ReadOptions,
     ) -> Result<Self, WavReadError> {
         if total_len_bytes == Some(0) {
             return Err(WavReadError::EmptyFile);
@@ -368,103 +472,58 @@ impl<R: Read> CaptureReader<R> {
         if let Err(source) = waveform.validate() {
             return Err(WavReadError::BadWaveform { source });
         }
-        let mut source = source;
-        // Tell "not a WAV at all" from "a WAV that ends in its header" on the
-        // first 12 bytes, before hound sees the stream.
-        let mut magic = [0u8; 12];
-        let got = read_full(&mut source, &mut magic)?;
-        if got == 0 {
-            return Err(WavReadError::EmptyFile);
-        }
-        if magic[..got.min(4)] != b"RIFF"[..got.min(4)] {
-            return Err(WavReadError::NotWav {
-                reason: "no RIFF tag found",
-            });
-        }
-        if got >= 12 && &magic[8..12] != b"WAVE" {
-            return Err(WavReadError::NotWav {
-                reason: "no WAVE tag found",
-            });
-        }
-        if got < 12 {
-            return Err(WavReadError::TruncatedHeader);
-        }
-        let counting = CountingReader {
-            inner: io::Cursor::new(magic).chain(source),
-            count: 0,
-            tail: [0; 4],
-        };
-        let reader = hound::WavReader::new(counting).map_err(map_hound)?;
-        let spec = reader.spec();
-        let declared_samples = u64::from(reader.len());
-        let counting = reader.into_inner();
-        let data_offset_bytes = counting.count;
-        // hound checked data_len == samples · (block_align / channels) with the
-        // fmt chunk it used, so this is its container size exactly.
-        let data_len = u64::from(u32::from_le_bytes(counting.tail));
-        let source = counting.inner;
-
-        if spec.channels != CAPTURE_CHANNELS {
-            return Err(WavReadError::WrongChannelCount {
-                channels: spec.channels,
-            });
-        }
-        match waveform.validate_for_rate(f64::from(spec.sample_rate)) {
+        let mut source = HeaderSource::new(source);
+        let header = read_header(&mut source)?;
+        let layout = layout_of(&header)?;
+        let (channels, aux_channel) = select(header.channels, options)?;
+        match waveform.validate_for_rate(f64::from(header.sample_rate_hz)) {
             Ok(()) => {}
             Err(WaveformError::SampleRateTooLow { min_hz, .. }) => {
                 return Err(WavReadError::SampleRateTooLow {
-                    sample_rate_hz: spec.sample_rate,
+                    sample_rate_hz: header.sample_rate_hz,
                     min_hz,
                 })
             }
             Err(source) => return Err(WavReadError::BadWaveform { source }),
         }
-        if declared_samples == 0 {
+        let cb = u64::from(header.bytes_per_sample);
+        let frame_bytes = u64::from(header.channels) * cb;
+        let data_len = header.data_len_bytes;
+        if data_len == 0 {
             return Err(WavReadError::NoSamples);
         }
-        let bytes_per_sample = match u16::try_from(data_len / declared_samples) {
-            Ok(b) if u64::from(b) * declared_samples == data_len => b,
-            _ => {
-                return Err(WavReadError::Malformed {
-                    reason: "data chunk length is not a multiple of the sample size",
-                })
-            }
-        };
-        let Some(layout) =
-            Layout::from_hound(spec.sample_format, spec.bits_per_sample, bytes_per_sample)
-        else {
-            return Err(WavReadError::UnsupportedFormat {
-                reason: match spec.sample_format {
-                    hound::SampleFormat::Float => "float samples other than 32-bit",
-                    hound::SampleFormat::Int => {
-                        "integer samples must be 8, 16, 24 or 32 bits (24 in 3 or 4 bytes)"
-                    }
-                },
+        if data_len % cb != 0 {
+            return Err(WavReadError::Malformed {
+                reason: "data chunk length is not a multiple of the sample size",
             });
-        };
-        let encoding = match layout {
-            Layout::F32 => SampleEncoding::Float32,
-            _ => SampleEncoding::Int {
-                bits: spec.bits_per_sample,
-            },
-        };
-        let frame_bytes = u64::from(CAPTURE_CHANNELS) * u64::from(bytes_per_sample);
+        }
         if data_len % frame_bytes != 0 {
             return Err(WavReadError::Malformed {
-                reason: "data chunk length is not a whole number of 3-channel frames",
+                reason: "data chunk length is not a whole number of frames",
             });
         }
         let frames = data_len / frame_bytes;
+        let encoding = match layout {
+            Layout::F32 => SampleEncoding::Float32,
+            _ => SampleEncoding::Int {
+                bits: header.valid_bits,
+            },
+        };
         let info = CaptureInfo {
-            sample_rate_hz: spec.sample_rate,
+            sample_rate_hz: header.sample_rate_hz,
             encoding,
-            bytes_per_sample,
+            bytes_per_sample: header.bytes_per_sample,
             frames,
-            data_offset_bytes,
+            data_offset_bytes: header.data_offset_bytes,
+            container: header.container,
+            file_channels: header.channels,
+            channels,
+            aux_channel,
+            bext: header.bext,
         };
         if let Some(total) = total_len_bytes {
-            let available = total.saturating_sub(data_offset_bytes);
-            if available < info.data_len_bytes() {
+            let available = total.saturating_sub(header.data_offset_bytes);
+            if available < data_len {
                 return Err(WavReadError::Truncated {
                     declared_frames: frames,
                     available_frames: available / frame_bytes,
@@ -472,23 +531,42 @@ impl<R: Read> CaptureReader<R> {
             }
         }
 
-        let block_frames = block_frames.max(1);
+        let block_frames = options.block_frames.max(1);
         let block_samples = block_frames * usize::from(CAPTURE_CHANNELS);
+        let cb = usize::from(header.bytes_per_sample);
+        let frame_bytes = usize::from(header.channels) * cb;
         let out = match layout {
             Layout::I16 => Out::I16(vec![0i16; block_samples]),
             _ => Out::F32(vec![0f32; block_samples]),
         };
-        let decoder = Decoder {
-            source,
-            layout,
-            bytes: vec![0u8; block_samples * layout.container_bytes()],
-            out,
+        let gather =
+            (header.channels != CAPTURE_CHANNELS || channels != [0, 1, 2]).then(|| Gather {
+                frame_bytes,
+                offsets: channels.map(|c| usize::from(c) * cb),
+            });
+        let picked = if gather.is_some() {
+            vec![0u8; block_samples * cb]
+        } else {
+            Vec::new()
         };
+        let aux = aux_channel.map(|c| {
+            (
+                usize::from(c) * cb,
+                vec![0u8; block_frames * cb],
+                vec![0f32; block_frames],
+            )
+        });
         Ok(CaptureReader {
             info,
             block_frames,
             frames_read: 0,
-            decoder,
+            source,
+            layout,
+            raw: vec![0u8; block_frames * frame_bytes],
+            gather,
+            picked,
+            out,
+            aux,
         })
     }
 
@@ -507,28 +585,49 @@ impl<R: Read> CaptureReader<R> {
         self.block_frames
     }
 
-    /// The next block of interleaved frames, or `None` after the last one.
-    /// Reuses the buffers allocated by the constructor.
+    /// The next block of interleaved frames (A, B, C), or `None` after the
+    /// last one. Reuses the buffers allocated by the constructor.
     pub fn next_block(&mut self) -> Result<Option<Block<'_>>, WavReadError> {
+        Ok(self.next_block_with_aux()?.map(|(b, _)| b))
+    }
+
+    /// The next block, and the aux channel's samples of the same frames
+    /// (f32 full scale ±1.0; `None` without [`ReadOptions::aux_channel`]).
+    pub fn next_block_with_aux(
+        &mut self,
+    ) -> Result<Option<(Block<'_>, Option<&[f32]>)>, WavReadError> {
         let remaining = self.info.frames - self.frames_read;
         if remaining == 0 {
             return Ok(None);
         }
         let frames = (self.block_frames as u64).min(remaining) as usize;
         let samples = frames * usize::from(CAPTURE_CHANNELS);
-        let declared_frames = self.info.frames;
-        let frames_read = self.frames_read;
-        let ended_early = |got_samples: usize| WavReadError::EndedEarly {
-            declared_frames,
-            frames_read: frames_read + (got_samples / usize::from(CAPTURE_CHANNELS)) as u64,
-        };
-        let decoder = &mut self.decoder;
-        let bytes = &mut decoder.bytes[..samples * decoder.layout.container_bytes()];
-        let got = read_full(&mut decoder.source, bytes)?;
-        if got < bytes.len() {
-            return Err(ended_early(got / decoder.layout.container_bytes()));
+        let cb = self.layout.container_bytes();
+        let frame_bytes = usize::from(self.info.file_channels) * cb;
+        let raw = &mut self.raw[..frames * frame_bytes];
+        let got = read_full(&mut self.source, raw)?;
+        if got < raw.len() {
+            return Err(WavReadError::EndedEarly {
+                declared_frames: self.info.frames,
+                frames_read: self.frames_read + (got / frame_bytes) as u64,
+            });
         }
-        let block = match &mut decoder.out {
+        let bytes: &[u8] = match self.gather {
+            None => raw,
+            Some(g) => {
+                let picked = &mut self.picked[..samples * cb];
+                for (dst, src) in picked
+                    .chunks_exact_mut(3 * cb)
+                    .zip(raw.chunks_exact(g.frame_bytes))
+                {
+                    for (k, &off) in g.offsets.iter().enumerate() {
+                        dst[k * cb..(k + 1) * cb].copy_from_slice(&src[off..off + cb]);
+                    }
+                }
+                picked
+            }
+        };
+        let block = match &mut self.out {
             Out::I16(out) => {
                 let out = &mut out[..samples];
                 decode::i16_le(bytes, out);
@@ -536,12 +635,27 @@ impl<R: Read> CaptureReader<R> {
             }
             Out::F32(out) => {
                 let out = &mut out[..samples];
-                decode::to_f32(decoder.layout, bytes, out);
+                decode::to_f32(self.layout, bytes, out);
                 Block::F32(out)
             }
         };
+        let aux = match &mut self.aux {
+            None => None,
+            Some((off, abytes, aout)) => {
+                let abytes = &mut abytes[..frames * cb];
+                for (dst, src) in abytes
+                    .chunks_exact_mut(cb)
+                    .zip(raw.chunks_exact(frame_bytes))
+                {
+                    dst.copy_from_slice(&src[*off..*off + cb]);
+                }
+                let aout = &mut aout[..frames];
+                decode::to_f32_full_scale(self.layout, abytes, aout);
+                Some(&aout[..])
+            }
+        };
         self.frames_read += frames as u64;
-        Ok(Some(block))
+        Ok(Some((block, aux)))
     }
 }
 

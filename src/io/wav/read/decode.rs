@@ -13,7 +13,7 @@
 
 /// How one sample is stored, for the cases hound decodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Layout {
+pub(crate) enum Layout {
     /// 8-bit PCM: unsigned, 128 = zero.
     U8,
     /// 16-bit signed PCM, kept as raw counts.
@@ -30,7 +30,9 @@ pub(super) enum Layout {
 
 impl Layout {
     /// The layout for hound's (sample format, valid bits, container bytes),
-    /// or `None` where hound's `i32`/`f32` decoder refuses the combination.
+    /// or `None` where hound's `i32`/`f32` decoder refuses the combination
+    /// (the header parser's `layout_of` agrees; checked in the tests).
+    #[cfg(test)]
     pub(super) fn from_hound(format: hound::SampleFormat, bits: u16, bytes: u16) -> Option<Self> {
         match (format, bits, bytes) {
             (hound::SampleFormat::Int, 8, 1) => Some(Layout::U8),
@@ -44,7 +46,7 @@ impl Layout {
     }
 
     /// Bytes per stored sample.
-    pub(super) fn container_bytes(self) -> usize {
+    pub(crate) fn container_bytes(self) -> usize {
         match self {
             Layout::U8 => 1,
             Layout::I16 => 2,
@@ -101,6 +103,20 @@ pub(super) fn to_f32(layout: Layout, bytes: &[u8], out: &mut [f32]) {
         Layout::I16 => {}
     }
 }
+
+/// Any layout to f32 full scale ±1.0 (16-bit counts scaled by 2^−15).
+pub(crate) fn to_f32_full_scale(layout: Layout, bytes: &[u8], out: &mut [f32]) {
+    if layout == Layout::I16 {
+        for (o, b) in out.iter_mut().zip(bytes.chunks_exact(2)) {
+            *o = f32::from(i16::from_le_bytes([b[0], b[1]])) * SCALE_16;
+        }
+    } else {
+        to_f32(layout, bytes, out);
+    }
+}
+
+/// 2^−15: one count of 16-bit PCM at full scale ±1.0.
+const SCALE_16: f32 = 1.0 / 32_768.0;
 
 /// The low 24 bits of `w` as a signed integer (sign-extended from bit 23).
 #[inline(always)]
