@@ -473,3 +473,49 @@ fn smoothed_columns_follow_the_valid_triples() {
     let o = run(&[p, "--smooth", "sliding", "--smooth-n", "0"]);
     assert!(!o.status.success() && stderr(&o).contains("--smooth-n"));
 }
+
+#[test]
+fn wider_recorder_files_need_channels() {
+    let dir = tmp_dir("wide");
+    let x = capture();
+    let three = dir.join("three.wav");
+    write_wav(&three, &x, 24, false, 3, FS);
+    // A 5-channel recorder file: A on 2, B on 1, C on 4; 0 silent, 3 noise.
+    let wide = dir.join("wide.wav");
+    let spec = hound::WavSpec {
+        channels: 5,
+        sample_rate: FS,
+        bits_per_sample: 24,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut w = hound::WavWriter::create(&wide, spec).unwrap();
+    let full = f64::from(1u32 << 23);
+    let q = |v: f64| (v * full).round().clamp(-full, full - 1.0) as i32;
+    let mut rng = Rng::new(7);
+    for f in x.chunks_exact(3) {
+        for v in [0.0, f[1], f[0], 0.3 * rng.gaussian(), f[2]] {
+            w.write_sample(q(v)).unwrap();
+        }
+    }
+    w.finalize().unwrap();
+    let o = run(&[three.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = stdout(&o);
+    let o = run(&[wide.to_str().unwrap(), "--channels", "2,1,4"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), want, "the selected channels are the capture");
+    let w = wide.to_str().unwrap();
+    expect_failure(&[w], "wide.wav", "--channels");
+    expect_failure(
+        &[w, "--channels", "2,1,5"],
+        "wide.wav",
+        "channel 5 does not exist",
+    );
+    // Flag errors come from clap (its own multi-line message).
+    for (arg, what) in [("2,2,4", "must differ"), ("2,1", "three channels")] {
+        let o = run(&[w, "--channels", arg]);
+        assert!(!o.status.success() && o.stdout.is_empty());
+        let e = stderr(&o);
+        assert!(e.contains("--channels") && e.contains(what), "{e}");
+    }
+}
