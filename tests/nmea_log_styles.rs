@@ -437,3 +437,38 @@ fn log_without_a_date_uses_the_fallback_or_drops_counted() {
     assert_eq!((e.len(), c.undated_dropped), (2, 0));
     assert_eq!(e[0].time.parts().day, 14);
 }
+
+#[test]
+fn fast_heading_under_slow_fixes_takes_the_nearest_hdt() {
+    // 10 Hz HDT, 1 Hz GGA: headings 0.0, 1.0, … one per 0.1 s.
+    let build = |hdt_first: bool| {
+        let mut lines = Vec::new();
+        let mut h = 0.0;
+        for k in 0..3u32 {
+            let t = sod(10, 0, f64::from(k));
+            let fix = [
+                gga("GP", t, 4),
+                s(&format!("GPZDA,{},14,03,2026,00,00", hms(t))),
+            ];
+            if !hdt_first {
+                lines.extend_from_slice(&fix);
+            }
+            for _ in 0..10 {
+                lines.push(s(&format!("HEHDT,{h:.1},T")));
+                h += 1.0;
+            }
+            if hdt_first {
+                lines.extend_from_slice(&fix);
+            }
+        }
+        lines
+    };
+    // GGA then its HDTs (trailing): the first HDT after each GGA.
+    let (e, _) = all_ways(&build(false), EpochConfig::default());
+    let h: Vec<_> = e.iter().map(|e| e.heading.map(|h| h.deg)).collect();
+    assert_eq!(h, [Some(0.0), Some(10.0), Some(20.0)]);
+    // HDTs then their GGA (leading): the last HDT before each GGA.
+    let (e, _) = all_ways(&build(true), EpochConfig::default());
+    let h: Vec<_> = e.iter().map(|e| e.heading.map(|h| h.deg)).collect();
+    assert_eq!(h, [Some(9.0), Some(19.0), Some(29.0)]);
+}

@@ -63,7 +63,7 @@ fn riff(chunks: &[(&[u8; 4], Vec<u8>)], pad: bool) -> Vec<u8> {
 /// 16-bit samples, value = 100·frame + channel.
 fn pcm16(channels: u16, frames: usize) -> Vec<u8> {
     (0..frames)
-        .flat_map(|n| (0..channels).map(move |c| (100 * n as i16 + c as i16)))
+        .flat_map(|n| (0..channels).map(move |c| 100 * n as i16 + c as i16))
         .flat_map(i16::to_le_bytes)
         .collect()
 }
@@ -481,7 +481,7 @@ fn check_corpus(dir: &std::path::Path) -> (usize, usize) {
         carrier_hz: 1_000.0,
         ..Waveform::default()
     };
-    let (mut agreed, mut refused) = (0, 0);
+    let (mut agreed, mut refused, mut undecodable) = (0, 0, 0);
     for path in &files {
         let bytes = std::fs::read(path).unwrap();
         let ours = read_wav_header(&bytes[..]);
@@ -536,8 +536,31 @@ fn check_corpus(dir: &std::path::Path) -> (usize, usize) {
         let start = ours.data_offset_bytes as usize;
         let end = (start + ours.data_len_bytes as usize).min(bytes.len());
         let data = &bytes[start.min(end)..end];
+        if data.len() < 3 * usize::from(ours.bytes_per_sample) {
+            agreed += 1; // header agreed; too few samples for a 3-channel frame
+            continue;
+        }
         let three = rechannel(&ours, data);
-        let mut r = CaptureReader::from_reader(&three[..], None, &low_rate, 5).unwrap();
+        let mut r = match CaptureReader::from_reader(&three[..], None, &low_rate, 5) {
+            Ok(r) => r,
+            Err(WavReadError::UnsupportedFormat { reason }) => {
+                // hound reads the header but cannot decode the samples either.
+                let mut hr = hound::WavReader::new(&three[..]).unwrap();
+                let decodes = if h_spec.sample_format == hound::SampleFormat::Float {
+                    hr.samples::<f32>().next().is_some_and(|v| v.is_ok())
+                } else {
+                    hr.samples::<i32>().next().is_some_and(|v| v.is_ok())
+                };
+                assert!(
+                    !decodes,
+                    "{}: we refuse {reason}, hound decodes it",
+                    path.display()
+                );
+                undecodable += 1;
+                continue;
+            }
+            Err(e) => panic!("{}: {e}", path.display()),
+        };
         let mut mine = Vec::new();
         while let Some(b) = r.next_block().unwrap() {
             match b {
@@ -564,8 +587,54 @@ fn check_corpus(dir: &std::path::Path) -> (usize, usize) {
         );
         agreed += 1;
     }
+    // An RF64 file with a RIFF twin (same name without "-rf64"): same samples.
+    let mut twins = 0;
+    for path in &files {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let Some(plain) = name.strip_suffix("-rf64.wav") else {
+            continue;
+        };
+        let twin = path.with_file_name(format!("{plain}.wav"));
+        let (Ok(a), Ok(b)) = (std::fs::read(path), std::fs::read(&twin)) else {
+            continue;
+        };
+        let (ha, hb) = (
+            read_wav_header(&a[..]).unwrap(),
+            read_wav_header(&b[..]).unwrap(),
+        );
+        assert_eq!(ha.container, WavContainer::Rf64, "{name}");
+        let slice = |x: &[u8], h: &tracking_buoy::io::wav::WavHeader| {
+            let start = h.data_offset_bytes as usize;
+            x[start..(start + h.data_len_bytes as usize).min(x.len())].to_vec()
+        };
+        assert_eq!(
+            slice(&a, &ha),
+            slice(&b, &hb),
+            "{name}: RF64 data = RIFF data"
+        );
+        assert_eq!(
+            (
+                ha.channels,
+                ha.sample_rate_hz,
+                ha.valid_bits,
+                ha.data_len_bytes
+            ),
+            (
+                hb.channels,
+                hb.sample_rate_hz,
+                hb.valid_bits,
+                hb.data_len_bytes
+            ),
+            "{name}"
+        );
+        twins += 1;
+    }
     eprintln!(
-        "{}: {} files, {agreed} agree with hound, {refused} hound refuses",
+        "{}: {twins} RF64 files read as their RIFF twins",
+        dir.display()
+    );
+    eprintln!(
+        "{}: {} files, {agreed} agree with hound, {refused} hound refuses, {undecodable} neither decodes",
         dir.display(),
         files.len()
     );

@@ -11,8 +11,11 @@
 //!   two epochs the order of the burst decides ([`UntimedOrder`]): by default
 //!   (`Auto`) the untimed sentence types seen before the stream's first
 //!   timed sentence lead their epoch (Hemisphere: HDT, GGA, VTG, ZDA), the
-//!   others trail it (u-blox: GGA, …, HDT). An untimed sentence between two
-//!   timed sentences of the same time is in that epoch whatever the order.
+//!   others trail it (u-blox: GGA, …, HDT). Of several sentences of one
+//!   type between two epochs (a 10 Hz HDT under a 1 Hz GGA), a leading
+//!   type's last and a trailing type's first are used: the ones nearest to
+//!   their epoch. An untimed sentence between two timed sentences of the
+//!   same time is in that epoch whatever the order.
 //! - **Date** from RMC or ZDA; an epoch without one takes the latest date
 //!   with midnight rollover (a time of day more than 12 h before the date's
 //!   own time of day is the next day). Epochs before the first date wait
@@ -348,6 +351,15 @@ fn untimed_kind(s: &Sentence) -> Option<Untimed> {
     }
 }
 
+/// An empty HDT, or a THS without heading or with mode V.
+fn ends_heading(s: &Sentence) -> bool {
+    match s {
+        Sentence::Hdt(h) => h.heading_deg.is_none(),
+        Sentence::Ths(t) => t.heading_deg.is_none() || t.mode == Some(b'V'),
+        _ => false,
+    }
+}
+
 fn bit(k: Untimed) -> u8 {
     1 << (k as u8)
 }
@@ -412,9 +424,10 @@ impl EpochAssembler {
         self.splitter = splitter;
         let pending = core::mem::take(&mut self.pending);
         if let Some(mut open) = self.open.take() {
-            for s in &pending {
-                self.apply_untimed(&mut open, s);
-            }
+            // Leading sentences after the last epoch lead an epoch the log
+            // does not have: only the trailing ones count.
+            let mut after = Open::new(open.tod_s);
+            self.distribute(Some(&mut open), &mut after, &pending);
             self.close(open, sink);
         }
         self.pending = pending;
@@ -487,14 +500,7 @@ impl EpochAssembler {
             previous => {
                 let mut new = Open::new(tod);
                 if let Some(mut old) = previous {
-                    for p in &next_pending {
-                        let leads = untimed_kind(p).is_some_and(|k| self.leaders & bit(k) != 0);
-                        if leads {
-                            self.apply_untimed(&mut new, p);
-                        } else {
-                            self.apply_untimed(&mut old, p);
-                        }
-                    }
+                    self.distribute(Some(&mut old), &mut new, &next_pending);
                     self.close(old, sink);
                 } else {
                     for p in &next_pending {
@@ -507,6 +513,29 @@ impl EpochAssembler {
         }
         next_pending.clear();
         self.pending = next_pending;
+    }
+
+    /// Untimed sentences between two epochs: leading types go to `new`
+    /// (the last one, the nearest to it, wins); trailing types to `old`,
+    /// only their first one (the nearest to it). A later end of heading
+    /// (empty HDT) of a trailing type belongs to `new`. This keeps a 10 Hz
+    /// HDT under a 1 Hz GGA within one HDT interval of its epoch.
+    fn distribute(&mut self, mut old: Option<&mut Open>, new: &mut Open, pending: &[Sentence]) {
+        let mut given_old = 0u8;
+        for p in pending {
+            let Some(k) = untimed_kind(p) else { continue };
+            if self.leaders & bit(k) != 0 {
+                self.apply_untimed(new, p);
+            } else if given_old & bit(k) == 0 {
+                given_old |= bit(k);
+                match old.as_deref_mut() {
+                    Some(o) => self.apply_untimed(o, p),
+                    None => self.apply_untimed(new, p),
+                }
+            } else if ends_heading(p) {
+                self.apply_untimed(new, p);
+            }
+        }
     }
 
     fn accept_quality(&self, q: u8) -> bool {

@@ -4,8 +4,8 @@
 //!
 //! - **pad bytes**: a chunk of odd length is followed by one pad byte (RIFF
 //!   rule). The parser skips it; for writers that omit it, the chunk header
-//!   after an odd chunk is looked for at both places and the one whose
-//!   four-character code is printable ASCII wins (the padded one first);
+//!   after an odd chunk is looked for at both places (see `pad_is_missing`:
+//!   a zero byte is a pad, else the printable and known id wins);
 //! - **RF64 / BW64** (EBU Tech 3306, ITU-R BS.2088): `RF64` + `ds64` chunk
 //!   holding the 64-bit RIFF and data sizes, the 32-bit fields set to
 //!   0xFFFFFFFF; multi-hour captures past 4 GiB;
@@ -284,6 +284,26 @@ fn is_fourcc(b: &[u8]) -> bool {
     b.iter().all(|c| (0x20..=0x7e).contains(c))
 }
 
+/// Chunk ids seen in WAVE files before `data`.
+const KNOWN_IDS: [&[u8; 4]; 16] = [
+    b"data", b"fmt ", b"LIST", b"JUNK", b"junk", b"bext", b"fact", b"PEAK", b"iXML", b"cue ",
+    b"smpl", b"inst", b"acid", b"axml", b"PAD ", b"FLLR",
+];
+
+/// After an odd-length chunk, `nine` = the pad byte and the next chunk
+/// header, if the writer padded. The pad byte is written as 0 and no chunk
+/// id starts with 0, so a 0 means padded; otherwise the writer omitted the
+/// pad when the unpadded position holds a printable id and the padded one
+/// does not, or when both are printable and only the unpadded one is a
+/// known id.
+fn pad_is_missing(nine: &[u8; 9]) -> bool {
+    if nine[0] == 0 || !is_fourcc(&nine[0..4]) {
+        return false;
+    }
+    let known = |b: &[u8]| KNOWN_IDS.iter().any(|id| &id[..] == b);
+    !is_fourcc(&nine[1..5]) || (known(&nine[0..4]) && !known(&nine[1..5]))
+}
+
 struct Fmt {
     tag: u16,
     channels: u16,
@@ -433,7 +453,7 @@ pub(super) fn read_header<R: Read>(src: &mut HeaderSource<R>) -> Result<WavHeade
             // when only the unpadded position holds a printable chunk id.
             let mut nine = [0u8; 9];
             src.exact(&mut nine)?;
-            if !is_fourcc(&nine[1..5]) && is_fourcc(&nine[0..4]) {
+            if pad_is_missing(&nine) {
                 head.copy_from_slice(&nine[..8]);
                 src.unread(&nine[8..]);
             } else {
