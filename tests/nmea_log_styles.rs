@@ -214,8 +214,10 @@ fn gns_positions_by_mode() {
             t(2)
         )),
     ]);
-    let mut cfg = EpochConfig::default();
-    cfg.position_max_age_s = 0.0;
+    let mut cfg = EpochConfig {
+        position_max_age_s: 0.0,
+        ..EpochConfig::default()
+    };
     let (e, c) = all_ways(&lines, cfg);
     let q: Vec<_> = e.iter().map(|e| e.position.map(|p| p.quality)).collect();
     assert_eq!(q, [None, Some(4), None, None]);

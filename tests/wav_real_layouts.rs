@@ -475,7 +475,7 @@ fn corpus_from_the_environment() {
 /// Returns (files, files agreeing with hound).
 fn check_corpus(dir: &std::path::Path) -> (usize, usize) {
     let mut files = Vec::new();
-    wav_files(&dir, &mut files);
+    wav_files(dir, &mut files);
     files.sort();
     let low_rate = Waveform {
         carrier_hz: 1_000.0,

@@ -579,11 +579,7 @@ impl EpochAssembler {
                     ));
                 }
             }
-            Sentence::Zda(z) => {
-                if z.date.is_some() {
-                    open.date = z.date;
-                }
-            }
+            Sentence::Zda(z) if z.date.is_some() => open.date = z.date,
             Sentence::Gst(g) => open.gst = Some(*g),
             _ => {}
         }
@@ -701,7 +697,7 @@ impl EpochAssembler {
         };
         if let Some(g) = open.fix {
             let real =
-                self.accept_quality(g.quality) && !(open.rmc_void && !self.config.accept_void_rmc);
+                self.accept_quality(g.quality) && (!open.rmc_void || self.config.accept_void_rmc);
             match (real, g.lat_deg, g.lon_deg) {
                 (true, Some(lat_deg), Some(lon_deg)) => {
                     let sigma = open.gst.map(|s| PositionSigma {

@@ -7,6 +7,6 @@ pub mod write;
 
 pub use header::{Bext, WavContainer, WavHeader};
 pub use read::{
-    read_wav_header, Block, CaptureInfo, CaptureReader, ReadOptions, SampleEncoding, WavReadError,
-    CAPTURE_CHANNELS, DEFAULT_BLOCK_FRAMES,
+    read_wav_header, Block, BlockWithAux, CaptureInfo, CaptureReader, ReadOptions, SampleEncoding,
+    WavReadError, CAPTURE_CHANNELS, DEFAULT_BLOCK_FRAMES,
 };

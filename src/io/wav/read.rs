@@ -299,6 +299,9 @@ impl From<io::Error> for WavReadError {
     }
 }
 
+/// A block and the aux channel's samples of the same frames.
+pub type BlockWithAux<'a> = (Block<'a>, Option<&'a [f32]>);
+
 /// One block of interleaved frames (A, B, C, A, B, C, …); always a whole
 /// number of frames, never empty.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -593,9 +596,7 @@ impl<R: Read> CaptureReader<R> {
 
     /// The next block, and the aux channel's samples of the same frames
     /// (f32 full scale ±1.0; `None` without [`ReadOptions::aux_channel`]).
-    pub fn next_block_with_aux(
-        &mut self,
-    ) -> Result<Option<(Block<'_>, Option<&[f32]>)>, WavReadError> {
+    pub fn next_block_with_aux(&mut self) -> Result<Option<BlockWithAux<'_>>, WavReadError> {
         let remaining = self.info.frames - self.frames_read;
         if remaining == 0 {
             return Ok(None);
