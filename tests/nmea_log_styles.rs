@@ -474,3 +474,63 @@ fn fast_heading_under_slow_fixes_takes_the_nearest_hdt() {
     let h: Vec<_> = e.iter().map(|e| e.heading.map(|h| h.deg)).collect();
     assert_eq!(h, [Some(9.0), Some(19.0), Some(29.0)]);
 }
+
+mod props {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn pool() -> Vec<String> {
+        let t = |k: u32| hms(sod(23, 59, 58.0) + f64::from(k) * 0.5);
+        vec![
+            gga("GN", sod(23, 59, 58.0), 4),
+            gga("GN", sod(23, 59, 59.5), 6),
+            gga("GP", sod(0, 0, 0.5), 1),
+            s(&format!(
+                "GNRMC,{},A,4807.0380,N,01131.0000,E,1.0,45.0,140326,,,A",
+                t(1)
+            )),
+            s(&format!("GNRMC,{},V,,,,,,,140326,,,N", t(2))),
+            s(&format!("GNZDA,{},14,03,2026,00,00", t(0))),
+            s(&format!("GNGST,{},1,1,1,0,1,1,1", t(0))),
+            s("HEHDT,12.5,T"),
+            s("HEHDT,,T"),
+            s("GNTHS,13.0,A"),
+            s("GNTHS,14.0,E"),
+            s("IIHDG,10.0,1.0,E,2.0,W"),
+            s("GNVTG,45.0,T,,M,1.0,N,1.9,K,A"),
+            s("GNVTG,,T,,M,,N,,K,N"),
+            format!("${}", gga("GN", sod(0, 0, 1.0), 5)),
+            format!("$PSTMX,{}*00", "9".repeat(200)),
+            "# comment".to_string(),
+            "\u{7f}garbage".to_string(),
+            "$GPGGA,bad*00".to_string(),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+        #[test]
+        fn any_mix_in_any_chunking_gives_the_same_epochs(
+            picks in proptest::collection::vec(0usize..19, 0..60),
+            noise in proptest::collection::vec(any::<u8>(), 0..40),
+            chunk in 1usize..50,
+        ) {
+            let pool = pool();
+            let lines: Vec<String> = picks.iter().map(|&k| pool[k].clone()).collect();
+            let cfg = EpochConfig::default();
+            let want = by_lines(&lines, cfg);
+            let text = lines.join("\n") + "\n";
+            prop_assert_eq!(&by_bytes(text.as_bytes(), chunk, cfg), &want);
+            // Arbitrary bytes after the log never panic and never touch the
+            // epochs already out.
+            let mut noisy = text.into_bytes();
+            noisy.extend_from_slice(&noise);
+            let (e, _) = by_bytes(&noisy, chunk, cfg);
+            prop_assert!(e.len() + 1 >= want.0.len());
+            for w in want.0.windows(2) {
+                prop_assert!(w[1].time.unix_s > w[0].time.unix_s - 43_200.0);
+            }
+        }
+    }
+}

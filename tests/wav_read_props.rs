@@ -76,6 +76,33 @@ proptest! {
     }
 
     #[test]
+    fn rf64_prefixed_garbage_never_panics(tail in proptest::collection::vec(any::<u8>(), 0..200),
+                                          known in any::<bool>(), block in 1usize..9) {
+        let mut bytes = b"RF64\xff\xff\xff\xffWAVEds64\x1c\0\0\0".to_vec();
+        bytes.extend_from_slice(&tail);
+        let _ = drain(&bytes, known, block);
+    }
+
+    #[test]
+    fn odd_chunks_before_data_with_or_without_pad(len in 0usize..40, pad in any::<bool>(),
+                                                  fill in any::<u8>(), block in 1usize..9) {
+        // A valid 16-bit file with an extra chunk of `len` bytes of `fill`
+        // (odd lengths padded or not) after fmt: always the same samples.
+        let good = header(16, false, 5);
+        let mut bytes = good[..60].to_vec();
+        bytes.extend_from_slice(b"JUNK");
+        bytes.extend_from_slice(&(len as u32).to_le_bytes());
+        bytes.extend(std::iter::repeat_n(fill, len));
+        if len % 2 == 1 && pad {
+            bytes.push(0);
+        }
+        bytes.extend_from_slice(&good[60..]);
+        let riff_len = (bytes.len() - 8) as u32;
+        bytes[4..8].copy_from_slice(&riff_len.to_le_bytes());
+        prop_assert_eq!(drain(&bytes, true, block).unwrap(), 15);
+    }
+
+    #[test]
     fn cut_files_are_reported_truncated(kind in 0usize..5, frames in 1usize..50, cut in 1usize..40) {
         let (bits, float) = [(8, false), (16, false), (24, false), (32, false), (32, true)][kind];
         let bytes = header(bits, float, frames);
