@@ -16,15 +16,19 @@
 //! synchronizes over the UUV, that the published fixes agree with the truth,
 //! and that the loop did not allocate.
 //!
-//! Three runs: the paper strategy and the steering preset on a static UUV,
-//! and the steering preset on a UUV moving east at 0.3 m/s.
+//! Five runs: the paper strategy and the steering preset on a static UUV,
+//! the steering preset on a UUV moving east at 0.3 m/s, and the follower
+//! (`control::follower`) on both UUVs. The follower counts as synchronized
+//! once its fix puts the UUV within δ = 5 cm, and its published fixes are
+//! those within the simulator's common 0.5 m gate.
 //!
-//! Run: `cargo run --release --example firmware_loop`
+//! Run: `cargo run --profile fastrel --example firmware_loop`
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use tracking_buoy::control::{
-    CaptureStrategy, ControlConfig, ControlInput, ControlState, Controller, Transition,
+    CaptureStrategy, ControlConfig, ControlInput, ControlState, Controller, Follower,
+    FollowerConfig, FollowerInput, FollowerMode, HullModel, TargetFix, Transition,
 };
 use tracking_buoy::fix::{refined_ranges_m, FixConfig, FixMode, FixSolver};
 use tracking_buoy::geometry::ArrayGeometry;
@@ -124,6 +128,38 @@ impl Published {
 }
 
 const SECONDS: f64 = 120.0;
+
+/// δ of the paper (5 cm): the follower's "synchronized" in this example.
+const DELTA_M: f64 = 0.05;
+/// The simulator's common synchronization gate (`sim::metrics::SYNC_GATE_M`).
+const GATE_M: f64 = 0.5;
+
+/// Which controller flies the buoy.
+#[derive(Clone, Copy)]
+enum Pilot {
+    Atc(ControlConfig),
+    Follow,
+}
+
+/// The follower's model of this example's kinematic buoy: speed follows
+/// the command with 1 s, yaw rate with 0.3 s; the follower's commanded
+/// surge speed and yaw rate drive it directly (its thrusts are not used),
+/// so only the limits and the steady-state inversion matter here.
+fn follower_config() -> FollowerConfig {
+    let hull = HullModel {
+        surge_mass_kg: 10.0,
+        yaw_inertia_kg_m2: 1.0,
+        surge_drag: [10.0, 0.0],
+        yaw_drag: [3.3, 0.0],
+        arm_m: 0.12,
+        max_forward_n: 20.0,
+        max_reverse_n: 20.0,
+    };
+    let mut c = FollowerConfig::for_hull(hull);
+    c.max_speed_m_per_s = 1.0;
+    c.max_yaw_rate_rad_s = 0.5;
+    c
+}
 const BLOCK: usize = 400; // 10 ms at 40 kHz
 
 /// What one run measured.
@@ -162,16 +198,46 @@ fn main() {
         paper.capture.strategy = CaptureStrategy::FixedRateSpin { yaw_rate_rad_s: r };
     }
     let mut reports = Vec::new();
-    for (name, config, uuv_velocity) in [
-        ("paper", paper, [0.0, 0.0]),
-        ("steering", ControlConfig::steering(), [0.0, 0.0]),
+    // Per run: the measured levels (seed 3, this machine) and the asserted
+    // bounds = measured + a margin: final distance + 2 cm (+ 7 cm for the
+    // moving UUV behind ATC-NTP, which lags it by design), fix RMS
+    // 2.5–2.7 cm measured, asserted below 3.5 cm (the fix noise itself), time
+    // to synchronize measured + 10–20 %.
+    // (name, pilot, UUV velocity, max final distance m, max fix RMS m, max time to sync s)
+    for (name, pilot, uuv_velocity, max_final_m, max_rms_m, max_sync_s) in [
+        // measured 0.010 m, 0.027 m, 70.8 s
+        ("paper", Pilot::Atc(paper), [0.0, 0.0], 0.03, 0.035, 85.0),
+        // measured 0.010 m, 0.027 m, 53.6 s
+        (
+            "steering",
+            Pilot::Atc(ControlConfig::steering()),
+            [0.0, 0.0],
+            0.03,
+            0.035,
+            60.0,
+        ),
+        // measured 0.132 m, 0.025 m, 53.6 s
         (
             "steering, UUV moving 0.3 m/s east",
-            ControlConfig::steering(),
+            Pilot::Atc(ControlConfig::steering()),
             [0.0, 0.3],
+            0.2,
+            0.035,
+            60.0,
+        ),
+        // measured 0.001 m, 0.026 m, 41.4 s
+        ("follower", Pilot::Follow, [0.0, 0.0], 0.02, 0.035, 48.0),
+        // measured 0.010 m, 0.027 m, 35.2 s
+        (
+            "follower, UUV moving 0.3 m/s east",
+            Pilot::Follow,
+            [0.0, 0.3],
+            0.03,
+            0.035,
+            42.0,
         ),
     ] {
-        let r = run(config, uuv_velocity);
+        let r = run(pilot, uuv_velocity);
         println!(
             "[{name}] first synchronized: {}; {} pings in Synchronize; {} transitions",
             r.synchronized_at_s
@@ -186,28 +252,33 @@ fn main() {
             if r.published_fixes > 0 { format!("{:.3} m", r.fix_rms_m) } else { "n/a".to_string() },
             r.allocations
         );
-        reports.push((name, r));
+        reports.push((name, r, max_final_m, max_rms_m, max_sync_s));
     }
     if spin_rate.is_some() {
         println!("non-default spin rate: self-checks skipped");
         return;
     }
-    for (name, r) in &reports {
+    for (name, r, max_final_m, max_rms_m, max_sync_s) in &reports {
         assert_eq!(r.allocations, 0, "[{name}] the firmware loop allocated");
         assert!(
             r.pings as usize >= (SECONDS / 0.2) as usize - 3,
             "[{name}] pings {}",
             r.pings
         );
-        assert!(r.synchronized_at_s.is_some(), "[{name}] never synchronized");
+        let sync_s = r.synchronized_at_s.unwrap_or(f64::INFINITY);
         assert!(
-            r.final_horizontal_m < 0.5,
-            "[{name}] buoy ended {} m from the UUV",
+            sync_s <= *max_sync_s,
+            "[{name}] synchronized at {sync_s} s, expected by {max_sync_s} s"
+        );
+        assert!(
+            r.final_horizontal_m < *max_final_m,
+            "[{name}] buoy ended {} m from the UUV, expected < {max_final_m} m",
             r.final_horizontal_m
         );
         assert!(
-            r.published_fixes > 50 && r.fix_rms_m < 0.2,
-            "[{name}] published fixes RMS {} m",
+            r.published_fixes > 50 && r.fix_rms_m < *max_rms_m,
+            "[{name}] {} published fixes, RMS {} m, expected < {max_rms_m} m",
+            r.published_fixes,
             r.fix_rms_m
         );
     }
@@ -215,7 +286,7 @@ fn main() {
 
 /// One closed-loop run; the UUV starts at (30, −25, 12) m NED and moves at
 /// `uuv_velocity_ned` (m/s, north and east).
-fn run(config: ControlConfig, uuv_velocity_ned: [f64; 2]) -> Report {
+fn run(pilot: Pilot, uuv_velocity_ned: [f64; 2]) -> Report {
     ALLOCS.store(0, Ordering::SeqCst);
     let uuv_start_m = [30.0, -25.0, 12.0];
     let uuv_at = move |t: f64| {
@@ -246,7 +317,11 @@ fn run(config: ControlConfig, uuv_velocity_ned: [f64; 2]) -> Report {
         phase_sigma_rad: 0.03,
         ..FixConfig::default()
     });
-    let mut controller = Controller::new(config).expect("controller config");
+    let mut controller = match pilot {
+        Pilot::Atc(config) => Some(Controller::new(config).expect("controller config")),
+        Pilot::Follow => None,
+    };
+    let mut follower = Follower::new(follower_config()).expect("follower config");
     let (mut a, mut b, mut c) = (vec![0f32; BLOCK], vec![0f32; BLOCK], vec![0f32; BLOCK]);
     let mut log = vec![Published::EMPTY; (SECONDS / 0.2) as usize + 8];
     let mut logged = 0usize;
@@ -284,6 +359,77 @@ fn run(config: ControlConfig, uuv_velocity_ned: [f64; 2]) -> Report {
         let mut sink = |rec: &PingRecord| {
             pings += 1;
             let decision_s = now_s + BLOCK as f64 / fs;
+            let Some(controller) = controller.as_mut() else {
+                // The follower: the fix in NED from the buoy's pose at the
+                // emission time, with its covariance rotated into NED.
+                let fix = solver
+                    .solve_record(rec, depth_m, FixMode::CarrierPhase)
+                    .ok()
+                    .flatten()
+                    .filter(|f| f.ambiguity_confident);
+                let pose = snapshot.pose_at(now_s, rec.emission_s);
+                let target = fix.map(|f| {
+                    let off = f.offset_ned_m(pose.heading_rad);
+                    let (s, c) = pose.heading_rad.sin_cos();
+                    let r = [[-s, c], [c, s]];
+                    let b = f.covariance_m2;
+                    let mut cov = [[0.0; 2]; 2];
+                    for (i, row) in cov.iter_mut().enumerate() {
+                        for (j, v) in row.iter_mut().enumerate() {
+                            for k in 0..2 {
+                                for l in 0..2 {
+                                    *v += r[i][k] * b[k][l] * r[j][l];
+                                }
+                            }
+                        }
+                    }
+                    TargetFix {
+                        time_s: rec.emission_s,
+                        north_m: pose.position_ned_m[0] + off[0],
+                        east_m: pose.position_ned_m[1] + off[1],
+                        covariance_m2: cov,
+                    }
+                });
+                let out = follower.update(&FollowerInput {
+                    time_s: decision_s,
+                    fix: target,
+                    position_ned_m: [snapshot.n_m, snapshot.e_m],
+                    velocity_ned_m_per_s: [speed * heading.cos(), speed * heading.sin()],
+                    heading_rad: heading,
+                    yaw_rate_rad_s: snapshot.yaw_rate_rad_s,
+                });
+                command = (out.surge_m_per_s, out.yaw_rate_rad_s);
+                let horizontal = fix.map_or(f64::NAN, |f| f.horizontal_m);
+                let fix_error_m = match target {
+                    Some(t) if horizontal < GATE_M => {
+                        let uuv_then = uuv_at(t.time_s);
+                        (t.north_m - uuv_then[0]).hypot(t.east_m - uuv_then[1])
+                    }
+                    _ => f64::NAN,
+                };
+                if logged < log.len() {
+                    log[logged] = Published {
+                        time_s: decision_s,
+                        state: if horizontal < DELTA_M {
+                            ControlState::Synchronize
+                        } else if out.mode == FollowerMode::Wait {
+                            ControlState::Wait
+                        } else {
+                            ControlState::Track
+                        },
+                        transition: None,
+                        horizontal_m: horizontal,
+                        azimuth_deg: fix.map_or(f64::NAN, |f| f.azimuth_rad.to_degrees()),
+                        surge_m_per_s: out.surge_m_per_s,
+                        yaw_rate_rad_s: out.yaw_rate_rad_s,
+                        left_pwm_us: f64::NAN,
+                        right_pwm_us: f64::NAN,
+                        fix_error_m,
+                    };
+                    logged += 1;
+                }
+                return;
+            };
             let checked = check.check_record(rec);
             let fix = solver
                 .solve_record(rec, depth_m, FixMode::CarrierPhase)

@@ -8,6 +8,7 @@ use tracking_buoy::sim::acoustic::AcousticConfig;
 use tracking_buoy::sim::atc::{AtcNtpSettings, SmootherKind};
 use tracking_buoy::sim::closed_loop::MeasurementMode;
 use tracking_buoy::sim::experiments::{self, ControllerSpec, ExperimentOptions, Timing};
+use tracking_buoy::sim::follower::follower_config;
 use tracking_buoy::sim::measurement::IdealConfig;
 use tracking_buoy::sim::metrics::{max_finite, mean_sd};
 use tracking_buoy::sim::mpc::MpcConfig;
@@ -103,9 +104,11 @@ pub struct Args {
     strategy: StrategyArg,
     /// Where the ATC-NTP controller gets the UUV's azimuth and horizontal
     /// distance: its own estimate from the envelope ranges (the paper) or the
-    /// carrier-phase 3D fix (beyond the paper).
-    #[arg(long, value_enum, default_value_t = BearingArg::Ranges)]
-    bearing: BearingArg,
+    /// carrier-phase 3D fix (beyond the paper). Default: ranges, except in
+    /// the sync trial, where every controller gets the same carrier-phase
+    /// fix (the MPC and the follower use it too).
+    #[arg(long, value_enum)]
+    bearing: Option<BearingArg>,
     /// Track PID proportional gain kp, 1/s (controller default if absent).
     #[arg(long, allow_negative_numbers = true)]
     kp: Option<f64>,
@@ -144,7 +147,12 @@ fn atc_settings(args: &Args, sigma: f64, minha_deg: f64) -> AtcNtpSettings {
             yaw_rate_rad_s: args.spin_rate,
         };
     }
-    s.use_fix_bearing = args.bearing == BearingArg::Phase;
+    let default_bearing = if args.experiment == Experiment::SyncTrial {
+        BearingArg::Phase
+    } else {
+        BearingArg::Ranges
+    };
+    s.use_fix_bearing = args.bearing.unwrap_or(default_bearing) == BearingArg::Phase;
     if let Some(kp) = args.kp {
         s.config.track.gains.kp_per_s = kp;
     }
@@ -279,6 +287,7 @@ pub fn run(args: Args) -> super::CliResult {
         "smoother": format!("{:?}", args.smoother).to_lowercase(),
         "strategy": format!("{:?}", args.strategy).to_lowercase(),
         "bearing": format!("{:?}", args.bearing).to_lowercase(),
+        "sync_gate_m": tracking_buoy::sim::metrics::SYNC_GATE_M,
         "kp_per_s": args.kp,
         "ki_per_s2": args.ki,
         "sync_delta_m": args.sync_delta,
@@ -395,6 +404,10 @@ pub fn run(args: Args) -> super::CliResult {
                 })
                 .collect();
             specs.push((f64::NAN, ControllerSpec::Mpc(MpcConfig::default())));
+            specs.push((
+                f64::NAN,
+                ControllerSpec::Follower(follower_config(&opts.vehicle)),
+            ));
             let r = experiments::sync_trial(&opts, &specs).map_err(cli_err)?;
             let files = experiments::write_sync_trial(&args.out, &r).map_err(cli_err)?;
             let settings: Vec<Value> = experiments::summarize_sync(&r)
@@ -412,8 +425,23 @@ pub fn run(args: Args) -> super::CliResult {
                     Value::Object(o)
                 })
                 .collect();
+            let (updates, total_s, max_s) = r
+                .example_logs
+                .iter()
+                .filter_map(|(_, l)| l.update_timing)
+                .fold((0u64, 0.0f64, 0.0f64), |a, t| {
+                    (a.0 + t.updates, a.1 + t.total_s, a.2.max(t.max_s))
+                });
             let s = json!({
                 "duration_s": r.duration_s,
+                "sync_gate_m": tracking_buoy::sim::metrics::SYNC_GATE_M,
+                "within_radius_m": tracking_buoy::sim::metrics::WITHIN_RADIUS_M,
+                "follower_update_us": {
+                    "updates": updates,
+                    "mean": num(if updates > 0 { 1e6 * total_s / updates as f64 } else { f64::NAN }),
+                    "max": num(1e6 * max_s),
+                    "runs": "the first seed",
+                },
                 "settings": settings,
                 "paper_table3_atc_ntp": {
                     "minha_deg": [3, 5, 7, 9],

@@ -376,6 +376,12 @@ impl ControlConfig {
             m.pwm_neutral_us > 0.0,
             "> 0",
         )?;
+        for (field, q) in [
+            ("mixer.surge_quadratic_fraction", m.surge_quadratic_fraction),
+            ("mixer.yaw_quadratic_fraction", m.yaw_quadratic_fraction),
+        ] {
+            check(field, q, (0.0..=1.0).contains(&q), "in [0, 1]")?;
+        }
         check(
             "mixer.pwm_full_scale_us",
             m.pwm_full_scale_us,

@@ -6,6 +6,15 @@
 //! with `u = surge / max_surge`, `r = yaw_rate / max_yaw_rate`. When
 //! `|u| + |r|` exceeds the thrust limit, yaw keeps priority and surge is
 //! reduced, so the buoy still turns when it is commanded to full speed.
+//!
+//! Calibration against quadratic drag: in steady state the thrust balances
+//! `d·x + d₂·x|x|`, not a linear drag, so a command linear in the rate
+//! overshoots every rate below full scale (a hull whose yaw drag is 60 %
+//! quadratic at full rate spins at 0.29 rad/s when 0.25 is asked for). With
+//! `yaw_quadratic_fraction = q = d₂·x_full² / (d·x_full + d₂·x_full²)` the
+//! normalised command is `(1 − q)·ρ + q·ρ|ρ|` (ρ = rate / full rate), which
+//! is exactly the steady-state thrust fraction; likewise for surge.
+//! `q = 0` (default) is the linear mixer.
 
 /// Mixer configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,6 +33,10 @@ pub struct MixerConfig {
     pub pwm_neutral_us: f64,
     /// PWM pulse-width change for normalised thrust ±1, µs (1500 ± 400 µs).
     pub pwm_full_scale_us: f64,
+    /// Fraction of the full-rate surge drag that is quadratic, in [0, 1].
+    pub surge_quadratic_fraction: f64,
+    /// Fraction of the full-rate yaw drag that is quadratic, in [0, 1].
+    pub yaw_quadratic_fraction: f64,
 }
 
 impl Default for MixerConfig {
@@ -36,6 +49,8 @@ impl Default for MixerConfig {
             reverse_allowed: true,
             pwm_neutral_us: 1500.0,
             pwm_full_scale_us: 400.0,
+            surge_quadratic_fraction: 0.0,
+            yaw_quadratic_fraction: 0.0,
         }
     }
 }
@@ -62,8 +77,15 @@ impl MixerConfig {
     pub fn mix(&self, surge_m_per_s: f64, yaw_rate_rad_s: f64) -> ThrusterCommand {
         let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
         let limit = self.thrust_limit;
-        let u_req = finite(surge_m_per_s / self.full_surge_m_per_s);
-        let r_req = finite(yaw_rate_rad_s / self.full_yaw_rate_rad_s);
+        let shape = |rho: f64, q: f64| (1.0 - q) * rho + q * rho * rho.abs();
+        let u_req = finite(shape(
+            surge_m_per_s / self.full_surge_m_per_s,
+            self.surge_quadratic_fraction,
+        ));
+        let r_req = finite(shape(
+            yaw_rate_rad_s / self.full_yaw_rate_rad_s,
+            self.yaw_quadratic_fraction,
+        ));
         let r = r_req.clamp(-limit, limit);
         let room = (limit - r.abs()).max(0.0);
         let u = u_req.clamp(-room, room);
@@ -128,5 +150,19 @@ mod tests {
         assert!(c.left > 0.0 && c.saturated);
         let c = m.mix(f64::NAN, f64::INFINITY);
         assert!(c.left.is_finite() && c.right.is_finite());
+    }
+
+    #[test]
+    fn quadratic_calibration_by_hand() {
+        let m = MixerConfig {
+            full_yaw_rate_rad_s: 0.5,
+            yaw_quadratic_fraction: 0.4,
+            ..MixerConfig::default()
+        };
+        // ρ = 0.5: 0.6·0.5 + 0.4·0.25 = 0.4; full rate still 1; sign kept.
+        let c = m.mix(0.0, 0.25);
+        assert!((c.left - 0.4).abs() < 1e-12 && (c.right + 0.4).abs() < 1e-12);
+        assert!((m.mix(0.0, 0.5).left - 1.0).abs() < 1e-12);
+        assert!((m.mix(0.0, -0.25).left + 0.4).abs() < 1e-12);
     }
 }

@@ -11,9 +11,11 @@
 pub mod capture;
 pub mod config;
 pub mod controller;
+pub mod follower;
 pub mod mixer;
 pub mod pid;
 pub mod state;
+pub mod target;
 pub mod track;
 
 pub use capture::{Sector, Spin, SpinRule, ThetaMaxForm};
@@ -22,10 +24,15 @@ pub use config::{
     PidBase, TrackConfig,
 };
 pub use controller::Controller;
+pub use follower::{
+    Follower, FollowerConfig, FollowerConfigError, FollowerInput, FollowerMode, FollowerOutput,
+    FollowerTerms, HullModel,
+};
 pub use mixer::{MixerConfig, ThrusterCommand};
 pub use pid::{IncrementalPid, PidGains, PidTerms};
 pub use state::{
     ControlInput, ControlOutput, ControlState, ControlTerms, LinkStatus, Measurement, RejectReason,
     RelativeFix, Transition, TransitionReason,
 };
+pub use target::{FixUse, TargetEstimate, TargetFilter, TargetFix};
 pub use track::HorizontalModel;

@@ -112,6 +112,15 @@ impl AtcNtpController {
         let mut config = settings.config;
         config.mixer.full_surge_m_per_s = vehicle.top_speed_m_per_s();
         config.mixer.full_yaw_rate_rad_s = vehicle.top_yaw_rate_rad_per_s();
+        let (u, r) = (
+            config.mixer.full_surge_m_per_s,
+            config.mixer.full_yaw_rate_rad_s,
+        );
+        let q = |d: f64, d2: f64, x: f64| d2 * x * x / (d * x + d2 * x * x);
+        config.mixer.surge_quadratic_fraction =
+            q(vehicle.linear_damping[0], vehicle.quadratic_damping[0], u);
+        config.mixer.yaw_quadratic_fraction =
+            q(vehicle.linear_damping[2], vehicle.quadratic_damping[2], r);
         let controller = Controller::new(config).map_err(|e| stage("control", e))?;
         let check = TripleCheck::new(&config.geometry, settings.check_tolerance_m)
             .map_err(|e| stage("preprocess", e))?;
@@ -174,7 +183,7 @@ impl BuoyController for AtcNtpController {
                 input.nav.heading_rad,
             ),
         };
-        ci.speed_m_per_s = input.speed_m_per_s;
+        ci.speed_m_per_s = input.nav.speed_m_per_s();
         if self.use_fix_bearing && ci.ranges_m.is_some() {
             if let Some(f) = input.relative_fix {
                 ci.azimuth_rad = Some(f.azimuth_rad);
@@ -212,5 +221,55 @@ impl BuoyController for AtcNtpController {
             capture_started: out.state == ControlState::Capture && before != ControlState::Capture,
             published_fix,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::dynamics::{rk4_step, BuoyState, Forcing};
+
+    /// The mixer is calibrated against the quadratic drag: a commanded spin
+    /// runs at the commanded rate (the linear mixer ran 0.25 rad/s at
+    /// 0.29 rad/s on the Desistek SAGA), and half speed is half speed.
+    #[test]
+    fn commanded_spin_and_speed_are_what_the_hull_does() {
+        for v in [VehicleParams::desistek_saga(), VehicleParams::otter()] {
+            let c = AtcNtpController::new(&AtcNtpSettings::paper(0.95, 3.0), &v).unwrap();
+            let mixer = c.controller().config().mixer;
+            let run = |u: f64, r: f64| {
+                let m = mixer.mix(u, r);
+                let f = Forcing {
+                    thrust_cmd_n: [
+                        v.thrusters.thrust_for_command_n(m.left),
+                        v.thrusters.thrust_for_command_n(m.right),
+                    ],
+                    ..Default::default()
+                };
+                let mut s = BuoyState::at_rest(0.0, 0.0, 0.0);
+                for _ in 0..3000 {
+                    s = rk4_step(&v, &s, &f, 0.01);
+                }
+                s
+            };
+            let s = run(0.0, 0.25);
+            // The Otter's asymmetric thrusters push it ahead while spinning
+            // (the Munk and Coriolis terms then change the rate a little).
+            let tol = if v.name == "otter" { 0.01 } else { 1e-3 };
+            assert!(
+                (s.yaw_rate_rad_per_s - 0.25).abs() < tol,
+                "{}: {}",
+                v.name,
+                s.yaw_rate_rad_per_s
+            );
+            let half = 0.5 * v.top_speed_m_per_s();
+            let s = run(half, 0.0);
+            assert!(
+                (s.surge_m_per_s - half).abs() < 1e-3,
+                "{}: {} vs {half}",
+                v.name,
+                s.surge_m_per_s
+            );
+        }
     }
 }

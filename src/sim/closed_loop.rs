@@ -68,17 +68,17 @@ pub struct ControlInput<'a> {
     pub record: Option<&'a PingRecord>,
     /// UUV depth from its depth gauge, m.
     pub uuv_depth_m: f64,
-    /// The buoy's GNSS position and heading.
+    /// The buoy's navigation sensors now: GNSS position, Doppler velocity,
+    /// heading and gyro yaw rate, each with its noise. No controller sees
+    /// the hull's true state.
     pub nav: NavReading,
-    /// Buoy speed over ground, m/s (from GNSS Doppler).
-    pub speed_m_per_s: f64,
-    /// Buoy true state (velocities used by the MPC's state estimate).
-    pub state: &'a BuoyState,
     /// The UUV position in NED from `crate::fix` for this ping (buoy GNSS
     /// position and heading at the emission time + the solved offset).
     pub fix: Option<MeasuredFix>,
     /// The solver's relative fix (azimuth, horizontal distance, accuracy).
     pub relative_fix: Option<Fix>,
+    /// The GNSS reading at the emission time of this ping (the base of `fix`).
+    pub nav_at_emission: NavReading,
 }
 
 /// What a controller decided.
@@ -94,12 +94,28 @@ pub struct ControlDecision {
     pub published_fix: Option<MeasuredFix>,
 }
 
+/// CPU time a controller spent in its own update (measured by the
+/// controller around the firmware call, not around the simulator).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UpdateTiming {
+    /// Updates timed.
+    pub updates: u64,
+    /// Their total time, s.
+    pub total_s: f64,
+    /// The longest one, s.
+    pub max_s: f64,
+}
+
 /// A controller the loop can drive.
 pub trait BuoyController {
-    /// Short name (`atc-ntp`, `mpc`).
+    /// Short name (`atc-ntp`, `mpc`, `follower`).
     fn name(&self) -> &'static str;
     /// One decision.
     fn decide(&mut self, input: &ControlInput<'_>) -> Result<ControlDecision, SimError>;
+    /// Its update timing, if it measures one.
+    fn update_timing(&self) -> Option<UpdateTiming> {
+        None
+    }
 }
 
 /// How pings are measured.
@@ -199,8 +215,13 @@ pub struct Tick {
     pub horizontal_distance_m: f64,
     /// Decision.
     pub decision: ControlDecision,
-    /// True UUV position at the published fix's time of validity, if a fix
-    /// was published (for its error against the truth).
+    /// The measured UUV fix every controller received at this decision
+    /// (`crate::fix` carrier phase, falling back to envelope), NED, m.
+    pub measured_fix: Option<MeasuredFix>,
+    /// Horizontal buoy–UUV distance of that fix (the solver's offset from
+    /// O), m: what the common synchronization gate looks at.
+    pub measured_horizontal_m: Option<f64>,
+    /// True UUV position at the measured fix's time of validity (emission).
     pub fix_truth: Option<[f64; 2]>,
     /// True water current speed, m/s.
     pub current_m_per_s: f64,
@@ -221,6 +242,8 @@ pub struct RunLog {
     pub simulated_s: f64,
     /// Why the run ended early, if it did.
     pub stopped_by_callback: bool,
+    /// The controller's own update timing, if it measures one.
+    pub update_timing: Option<UpdateTiming>,
 }
 
 /// Runs a scenario with a controller. `stop(tick)` can end the run early
@@ -343,11 +366,20 @@ pub fn run(
             .map(|tau| ideal.record(k, emission_s, tau, sc.sound_speed_m_per_s)),
             Front::Acoustic(fe) => fe.ping(k, beacon, &history)?,
         };
-        let nav = sensors.read(t, state.north_m, state.east_m, state.heading_rad);
+        let ground = state.ground_velocity_ned(current.velocity_ned_m_per_s());
+        let nav = sensors.read(
+            t,
+            state.north_m,
+            state.east_m,
+            state.heading_rad,
+            ground,
+            state.yaw_rate_rad_per_s,
+        );
         let nav_at_emission = NavReading {
             north_m: pose_at_emission.north_m + (nav.north_m - state.north_m),
             east_m: pose_at_emission.east_m + (nav.east_m - state.east_m),
             heading_rad: pose_at_emission.heading_rad + (nav.heading_rad - state.heading_rad),
+            ..nav
         };
         let relative_fix = record.as_ref().and_then(|rec| {
             let input = FixInput::from_record(rec, depth_reading)?;
@@ -364,16 +396,14 @@ pub fn run(
                 east_m: nav_at_emission.east_m + off[1],
             }
         });
-        let ground = state.ground_velocity_ned(current.velocity_ned_m_per_s());
         let input = ControlInput {
             time_s: t,
             record: record.as_ref(),
             uuv_depth_m: depth_reading,
             nav,
-            speed_m_per_s: (ground[0] * ground[0] + ground[1] * ground[1]).sqrt(),
-            state: &state,
             fix,
             relative_fix,
+            nav_at_emission,
         };
         let decision = controller.decide(&input)?;
         let tmax = &sc.vehicle.thrusters;
@@ -393,13 +423,9 @@ pub fn run(
             azimuth_rad: wrap_pi(de.atan2(dn) - state.heading_rad),
             horizontal_distance_m: (dn * dn + de * de).sqrt(),
             decision,
-            fix_truth: decision.published_fix.map(|f| {
-                if (f.t_s - emission_s).abs() < 1e-9 {
-                    [beacon[0], beacon[1]]
-                } else {
-                    [p[0], p[1]]
-                }
-            }),
+            measured_fix: fix,
+            measured_horizontal_m: relative_fix.map(|f| f.horizontal_m),
+            fix_truth: fix.map(|_| [beacon[0], beacon[1]]),
             current_m_per_s: current.speed_m_per_s(),
         };
         ticks.push(tick);
@@ -415,5 +441,6 @@ pub fn run(
         uuv_path_m: uuv.path_length_m() - uuv_path_start,
         simulated_s: t,
         stopped_by_callback: stopped,
+        update_timing: controller.update_timing(),
     })
 }

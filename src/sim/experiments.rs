@@ -30,6 +30,8 @@ pub enum ControllerSpec {
     AtcNtp(AtcNtpSettings),
     /// The MPC baseline.
     Mpc(MpcConfig),
+    /// The firmware follower (`crate::control::follower`).
+    Follower(crate::control::FollowerConfig),
 }
 
 impl ControllerSpec {
@@ -38,6 +40,7 @@ impl ControllerSpec {
         match self {
             ControllerSpec::AtcNtp(_) => "atc-ntp",
             ControllerSpec::Mpc(_) => "mpc",
+            ControllerSpec::Follower(_) => "follower",
         }
     }
 }
@@ -52,10 +55,13 @@ pub fn build_controller(
 ) -> Result<Box<dyn BuoyController>, SimError> {
     match spec {
         ControllerSpec::AtcNtp(settings) => Ok(Box::new(AtcNtpController::new(settings, vehicle)?)),
-        ControllerSpec::Mpc(cfg) => Ok(Box::new(MpcController::new(
-            Mpc::new(cfg.clone(), vehicle.clone())?,
-            0.5,
-        ))),
+        ControllerSpec::Mpc(cfg) => Ok(Box::new(MpcController::new(Mpc::new(
+            cfg.clone(),
+            vehicle.clone(),
+        )?))),
+        ControllerSpec::Follower(cfg) => {
+            Ok(Box::new(super::follower::FollowerController::new(*cfg)?))
+        }
     }
 }
 
@@ -262,7 +268,7 @@ pub fn sync_trial(
             controller: log.controller,
             minha_deg: minha,
             seed,
-            outcome: metrics::sync_outcome(&log),
+            outcome: metrics::sync_outcome(&log, metrics::SYNC_GATE_M),
         });
         if seed == opts.base_seed {
             let label = if minha.is_finite() {
@@ -304,11 +310,11 @@ fn write_file(path: &Path, content: &str) -> Result<(), SimError> {
 
 /// Writes `sync_trial.csv`, `sync_trial_paths.csv` and `sync_trial_paths.png`.
 pub fn write_sync_trial(dir: &Path, r: &SyncTrial) -> Result<Vec<String>, SimError> {
-    let mut csv = String::from("controller,minha_deg,seed,msppe_x_m,msppe_y_m,msppe_m,mrpe_pct,sync_fraction,mean_distance_m,fix_rms_m,fixes\n");
+    let mut csv = String::from("controller,minha_deg,seed,msppe_x_m,msppe_y_m,msppe_m,mrpe_pct,sync_fraction,within_0_5_m_fraction,mean_distance_m,fix_rms_m,fixes\n");
     for row in &r.rows {
         let o = &row.outcome;
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{:.4},{},{},{}\n",
+            "{},{},{},{},{},{},{},{:.4},{:.4},{},{},{}\n",
             row.controller,
             if row.minha_deg.is_finite() {
                 format!("{:.0}", row.minha_deg)
@@ -321,6 +327,7 @@ pub fn write_sync_trial(dir: &Path, r: &SyncTrial) -> Result<Vec<String>, SimErr
             fmt_opt(o.msppe_m),
             fmt_opt(o.mrpe_pct),
             o.sync_fraction,
+            o.within_fraction,
             fmt_opt(o.mean_distance_m),
             fmt_opt(o.fix_rms_m),
             o.fixes
@@ -465,6 +472,7 @@ pub fn summarize_sync(r: &SyncTrial) -> Vec<SettingSummary> {
                 ("msppe_m", stat(|o| o.msppe_m)),
                 ("mrpe_pct", stat(|o| o.mrpe_pct)),
                 ("sync_fraction", stat(|o| o.sync_fraction)),
+                ("within_0_5_m_fraction", stat(|o| o.within_fraction)),
                 ("mean_distance_m", stat(|o| o.mean_distance_m)),
                 ("fix_rms_m", stat(|o| o.fix_rms_m)),
             ]

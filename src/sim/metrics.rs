@@ -6,7 +6,12 @@
 //! - traced path and number of captures (Table 2);
 //! - MSPPE (Table 3): mean distance between ROV and buoy at the
 //!   synchronization points, per axis (x = east, y = north) and straight
-//!   line; MRPE: (buoy path − ROV path) / ROV path;
+//!   line; MRPE: (buoy path − ROV path) / ROV path. A synchronization point
+//!   is a decision at which the measured fix every controller received puts
+//!   the UUV within [`SYNC_GATE_M`] of the buoy: one gate for every
+//!   controller, not each controller's own flag;
+//! - the fraction of decisions with the true horizontal distance within
+//!   [`WITHIN_RADIUS_M`], which depends on no estimate at all;
 //! - the horizontal error of the published UUV fixes against the truth at
 //!   their time of validity (RMS), which is what a user of the positions
 //!   cares about.
@@ -15,6 +20,24 @@
 //! what a logger on the buoy would record.
 
 use super::closed_loop::{Phase, RunLog};
+
+/// The common synchronization gate of the sync trial, m: a decision counts
+/// as a synchronization point when the measured fix (the same
+/// `crate::fix` solution every controller receives) is within this
+/// horizontal distance of the buoy's centre. Why 0.5 m and not the paper's
+/// δ = 5 cm: the measured offset carries the fix noise (1.7 cm RMS) and the
+/// buoy's GNSS error (1.1 cm per axis), about 2.5 cm per axis together, so a
+/// 5 cm gate on it selects decisions by their noise (a buoy sitting exactly
+/// over the UUV passes it only ≈ 86 % of the time, one 1 m away never, and
+/// one at 4 cm about half the time): the MSPPE under such a gate measures the
+/// noise, not the tracking. 0.5 m is twenty noise standard deviations, so
+/// the gate's decision is the true distance's, and it is the radius of the
+/// flag-free metric [`WITHIN_RADIUS_M`]. The paper's δ stays what it is in
+/// `crate::control`: the ATC-NTP's own state-machine threshold.
+pub const SYNC_GATE_M: f64 = 0.5;
+
+/// Radius of the flag-free metric "time within", m.
+pub const WITHIN_RADIUS_M: f64 = 0.5;
 
 /// Mean and sample standard deviation of finite values (NaN when empty).
 pub fn mean_sd(values: &[f64]) -> (f64, f64) {
@@ -150,29 +173,46 @@ pub struct SyncOutcome {
     pub msppe_m: f64,
     /// (buoy path − ROV path) / ROV path, per cent.
     pub mrpe_pct: f64,
-    /// Fraction of decisions in the synchronize phase.
+    /// Fraction of decisions that are synchronization points (common gate).
     pub sync_fraction: f64,
+    /// Fraction of decisions with the true horizontal distance below
+    /// [`WITHIN_RADIUS_M`] (no controller's flag, no estimate).
+    pub within_fraction: f64,
     /// Mean horizontal buoy–ROV distance over the whole run, m.
     pub mean_distance_m: f64,
-    /// RMS horizontal error of the published fixes against the truth, m.
+    /// RMS horizontal error of the measured fixes at the synchronization
+    /// points (the fixes a buoy would publish) against the truth at their
+    /// time of validity, m.
     pub fix_rms_m: f64,
-    /// Number of published fixes.
+    /// Number of those fixes.
     pub fixes: usize,
 }
 
-/// Synchronization metrics over the whole run.
-pub fn sync_outcome(log: &RunLog) -> SyncOutcome {
+/// True when this decision is a synchronization point under `gate_m`.
+pub fn is_sync_point(t: &super::closed_loop::Tick, gate_m: f64) -> bool {
+    matches!(t.measured_horizontal_m, Some(h) if h < gate_m)
+}
+
+/// Synchronization metrics over the whole run, with the common gate
+/// `gate_m` ([`SYNC_GATE_M`] in the experiments).
+pub fn sync_outcome(log: &RunLog, gate_m: f64) -> SyncOutcome {
     let sync: Vec<_> = log
         .ticks
         .iter()
-        .filter(|t| t.decision.phase == Phase::Synchronize)
+        .filter(|t| is_sync_point(t, gate_m))
         .collect();
     let n = sync.len() as f64;
     let (mut sx, mut sy, mut sd) = (0.0, 0.0, 0.0);
+    let mut fix_sq = 0.0;
+    let mut fixes = 0;
     for t in &sync {
         sx += (t.uuv[1] - t.buoy[1]).abs();
         sy += (t.uuv[0] - t.buoy[0]).abs();
         sd += t.horizontal_distance_m;
+        if let (Some(f), Some(truth)) = (t.measured_fix, t.fix_truth) {
+            fix_sq += (f.north_m - truth[0]).powi(2) + (f.east_m - truth[1]).powi(2);
+            fixes += 1;
+        }
     }
     let (msppe_x_m, msppe_y_m, msppe_m) = if sync.is_empty() {
         (f64::NAN, f64::NAN, f64::NAN)
@@ -184,18 +224,11 @@ pub fn sync_outcome(log: &RunLog) -> SyncOutcome {
     let first_sync = log
         .ticks
         .iter()
-        .position(|t| t.decision.phase == Phase::Synchronize)
+        .position(|t| is_sync_point(t, gate_m))
         .unwrap_or(0);
     let bp = buoy_path_m(log, first_sync, log.ticks.len());
     let up = uuv_path_m(log, first_sync, log.ticks.len());
-    let mut fix_sq = 0.0;
-    let mut fixes = 0;
-    for t in &log.ticks {
-        if let (Some(f), Some(truth)) = (t.decision.published_fix, t.fix_truth) {
-            fix_sq += (f.north_m - truth[0]).powi(2) + (f.east_m - truth[1]).powi(2);
-            fixes += 1;
-        }
-    }
+    let len = log.ticks.len() as f64;
     let mean_distance_m = if log.ticks.is_empty() {
         f64::NAN
     } else {
@@ -203,8 +236,13 @@ pub fn sync_outcome(log: &RunLog) -> SyncOutcome {
             .iter()
             .map(|t| t.horizontal_distance_m)
             .sum::<f64>()
-            / log.ticks.len() as f64
+            / len
     };
+    let within = log
+        .ticks
+        .iter()
+        .filter(|t| t.horizontal_distance_m < WITHIN_RADIUS_M)
+        .count() as f64;
     SyncOutcome {
         msppe_x_m,
         msppe_y_m,
@@ -214,10 +252,11 @@ pub fn sync_outcome(log: &RunLog) -> SyncOutcome {
         } else {
             f64::NAN
         },
-        sync_fraction: if log.ticks.is_empty() {
+        sync_fraction: if log.ticks.is_empty() { 0.0 } else { n / len },
+        within_fraction: if log.ticks.is_empty() {
             0.0
         } else {
-            n / log.ticks.len() as f64
+            within / len
         },
         mean_distance_m,
         fix_rms_m: if fixes > 0 {
@@ -251,6 +290,12 @@ mod tests {
                     east_m: 0.0,
                 }),
             },
+            measured_fix: Some(MeasuredFix {
+                t_s: t,
+                north_m: uuv_n + 0.1,
+                east_m: 0.0,
+            }),
+            measured_horizontal_m: Some((uuv_n + 0.1 - buoy_n).abs()),
             fix_truth: Some([uuv_n, 0.0]),
             current_m_per_s: 0.0,
         }
@@ -264,6 +309,7 @@ mod tests {
             uuv_path_m: 0.0,
             simulated_s: 0.0,
             stopped_by_callback: false,
+            update_timing: None,
         }
     }
 
@@ -293,7 +339,9 @@ mod tests {
             tick(0.4, Phase::Synchronize, 1.0, 1.1, 0.0, false),
             tick(0.6, Phase::Synchronize, 1.5, 1.2, 0.0, false),
         ]);
-        let s = sync_outcome(&l);
+        // Measured distances 1.1, 0.2, 0.2 m: with a 0.5 m gate the last two
+        // ticks are synchronization points, whatever the controller's phase.
+        let s = sync_outcome(&l, 0.5);
         assert!((s.msppe_y_m - 0.2).abs() < 1e-12 && s.msppe_x_m == 0.0);
         // From the first synchronization point: buoy 1.0 → 1.5, ROV 1.1 → 1.2.
         assert!(
@@ -301,7 +349,13 @@ mod tests {
             "{}",
             s.mrpe_pct
         );
-        assert!((s.fix_rms_m - 0.1).abs() < 1e-12 && s.fixes == 3);
+        assert!((s.fix_rms_m - 0.1).abs() < 1e-12 && s.fixes == 2);
+        assert!((s.sync_fraction - 2.0 / 3.0).abs() < 1e-12);
+        // True distances 1.0, 0.1, 0.3 m: two of three within 0.5 m.
+        assert!((s.within_fraction - 2.0 / 3.0).abs() < 1e-12);
+        // A 5 cm gate: no synchronization point, no MSPPE.
+        let s = sync_outcome(&l, 0.05);
+        assert!(s.msppe_m.is_nan() && s.sync_fraction == 0.0 && s.fixes == 0);
         assert_eq!(mean_sd(&[1.0, 3.0, f64::NAN]), (2.0, 2f64.sqrt()));
         assert!(mean_sd(&[]).0.is_nan());
     }

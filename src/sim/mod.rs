@@ -28,6 +28,7 @@ pub mod closed_loop;
 pub mod current;
 pub mod dynamics;
 pub mod experiments;
+pub mod follower;
 pub mod measurement;
 pub mod metrics;
 pub mod mpc;

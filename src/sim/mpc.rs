@@ -457,21 +457,30 @@ impl Mpc {
     }
 }
 
-/// The MPC as a closed-loop controller: it estimates its state from the
-/// GNSS position and heading (velocities and thrusts from the navigation
-/// filter, taken as exact), feeds every measured UUV fix to the predictor,
-/// and publishes each fix (it has no synchronize phase; the loop reports
-/// `Synchronize` while its own fix says it is within `sync_radius_m`).
+/// The MPC as a closed-loop controller. It estimates its state from the
+/// navigation sensors every controller gets: position and heading from
+/// GNSS, the water-relative velocity from the GNSS Doppler velocity minus
+/// its own drift (current) estimate rotated into the body frame, the yaw
+/// rate from the gyro, and the actual thrusts from its own commands through
+/// the thrusters' first-order lag (the hull's true state is never read).
+/// It feeds every measured UUV fix to the predictor and publishes it; the
+/// loop decides synchronization with the common gate.
 pub struct MpcController {
     mpc: Mpc,
-    /// Distance (m) by the controller's own fix under which it counts as synchronized.
-    pub sync_radius_m: f64,
+    thrust_est_n: [f64; 2],
+    last_cmd_n: [f64; 2],
+    last_time_s: Option<f64>,
 }
 
 impl MpcController {
     /// Wraps an MPC.
-    pub fn new(mpc: Mpc, sync_radius_m: f64) -> Self {
-        MpcController { mpc, sync_radius_m }
+    pub fn new(mpc: Mpc) -> Self {
+        MpcController {
+            mpc,
+            thrust_est_n: [0.0; 2],
+            last_cmd_n: [0.0; 2],
+            last_time_s: None,
+        }
     }
 }
 
@@ -488,20 +497,33 @@ impl super::closed_loop::BuoyController for MpcController {
         if let Some(f) = input.fix {
             self.mpc.push_fix(f.t_s, f.north_m, f.east_m);
         }
-        let mut est = *input.state;
-        est.north_m = input.nav.north_m;
-        est.east_m = input.nav.east_m;
-        est.heading_rad = input.nav.heading_rad;
-        let step = self.mpc.step(input.time_s, &est)?;
-        let phase = match (input.fix, self.mpc.predictor().predict(input.time_s)) {
-            (_, None) => Phase::Idle,
-            (Some(f), _)
-                if ((f.north_m - est.north_m).powi(2) + (f.east_m - est.east_m).powi(2)).sqrt()
-                    < self.sync_radius_m =>
-            {
-                Phase::Synchronize
+        // Thrust estimate: the commands through the first-order lag.
+        if let Some(t0) = self.last_time_s {
+            let a = (-(input.time_s - t0).max(0.0) / self.mpc.vehicle.thrusters.lag_s).exp();
+            for (t, c) in self.thrust_est_n.iter_mut().zip(self.last_cmd_n) {
+                *t = c + (*t - c) * a;
             }
-            _ => Phase::Track,
+        }
+        self.last_time_s = Some(input.time_s);
+        let nav = &input.nav;
+        let drift = self.mpc.drift_ned_m_per_s();
+        let (sp, cp) = nav.heading_rad.sin_cos();
+        let wn = nav.velocity_ned_m_per_s[0] - drift[0];
+        let we = nav.velocity_ned_m_per_s[1] - drift[1];
+        let est = BuoyState {
+            north_m: nav.north_m,
+            east_m: nav.east_m,
+            heading_rad: nav.heading_rad,
+            surge_m_per_s: cp * wn + sp * we,
+            sway_m_per_s: -sp * wn + cp * we,
+            yaw_rate_rad_per_s: nav.yaw_rate_rad_per_s,
+            thrust_n: self.thrust_est_n,
+        };
+        let step = self.mpc.step(input.time_s, &est)?;
+        self.last_cmd_n = step.thrust_cmd_n;
+        let phase = match self.mpc.predictor().predict(input.time_s) {
+            None => Phase::Idle,
+            Some(_) => Phase::Track,
         };
         Ok(ControlDecision {
             thrust_cmd_n: step.thrust_cmd_n,

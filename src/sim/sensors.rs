@@ -4,6 +4,13 @@
 //! ppm part grows with the distance to the base station. It is modelled as a
 //! first-order Gauss–Markov process per axis (RTK errors are correlated over
 //! seconds; a correlation time of 0 gives white noise). Heading noise is white.
+//!
+//! The receiver also reports its velocity over ground (Doppler), with white
+//! noise of 0.05 m/s per axis (the "velocity accuracy 0.05 m/s" of a
+//! u-blox ZED-F9P RTK receiver's datasheet), and the buoy's gyro its yaw
+//! rate with white noise of 0.2 °/s (a MEMS gyro's 0.01 °/s/√Hz noise density
+//! over a 400 Hz bandwidth). Every controller reads these, never the true
+//! velocities of the simulated hull.
 
 use super::{check_at_least, SimError};
 use crate::rng::Rng;
@@ -21,6 +28,10 @@ pub struct SensorConfig {
     pub gnss_correlation_s: f64,
     /// Heading noise, rad (1σ, white).
     pub heading_sigma_rad: f64,
+    /// GNSS Doppler velocity noise, m/s per axis (1σ, white).
+    pub velocity_sigma_m_per_s: f64,
+    /// Gyro yaw-rate noise, rad/s (1σ, white).
+    pub yaw_rate_sigma_rad_per_s: f64,
 }
 
 impl Default for SensorConfig {
@@ -31,6 +42,8 @@ impl Default for SensorConfig {
             gnss_baseline_m: 1000.0,
             gnss_correlation_s: 2.0,
             heading_sigma_rad: 0.5f64.to_radians(),
+            velocity_sigma_m_per_s: 0.05,
+            yaw_rate_sigma_rad_per_s: 0.2f64.to_radians(),
         }
     }
 }
@@ -42,6 +55,8 @@ impl SensorConfig {
             gnss_sigma_m: 0.0,
             gnss_ppm: 0.0,
             heading_sigma_rad: 0.0,
+            velocity_sigma_m_per_s: 0.0,
+            yaw_rate_sigma_rad_per_s: 0.0,
             ..Default::default()
         }
     }
@@ -61,6 +76,17 @@ pub struct NavReading {
     pub east_m: f64,
     /// Measured heading, rad.
     pub heading_rad: f64,
+    /// Measured velocity over ground (GNSS Doppler), NED, m/s.
+    pub velocity_ned_m_per_s: [f64; 2],
+    /// Measured yaw rate (gyro), rad/s, positive clockwise from above.
+    pub yaw_rate_rad_per_s: f64,
+}
+
+impl NavReading {
+    /// Measured speed over ground, m/s.
+    pub fn speed_m_per_s(&self) -> f64 {
+        self.velocity_ned_m_per_s[0].hypot(self.velocity_ned_m_per_s[1])
+    }
 }
 
 /// GNSS and heading sensor with state.
@@ -70,6 +96,9 @@ pub struct NavSensors {
     error_m: [f64; 2],
     last_t_s: Option<f64>,
     rng: Rng,
+    /// A separate stream for the velocity and rate noise, so adding them
+    /// left the position and heading errors of every seed unchanged.
+    rate_rng: Rng,
 }
 
 impl NavSensors {
@@ -80,6 +109,16 @@ impl NavSensors {
         check_at_least("sensors.gnss_baseline_m", config.gnss_baseline_m, 0.0)?;
         check_at_least("sensors.gnss_correlation_s", config.gnss_correlation_s, 0.0)?;
         check_at_least("sensors.heading_sigma_rad", config.heading_sigma_rad, 0.0)?;
+        check_at_least(
+            "sensors.velocity_sigma_m_per_s",
+            config.velocity_sigma_m_per_s,
+            0.0,
+        )?;
+        check_at_least(
+            "sensors.yaw_rate_sigma_rad_per_s",
+            config.yaw_rate_sigma_rad_per_s,
+            0.0,
+        )?;
         let mut rng = Rng::derive(seed, 0x6A55);
         let s = config.gnss_total_sigma_m();
         let error_m = [s * rng.gaussian(), s * rng.gaussian()];
@@ -88,11 +127,21 @@ impl NavSensors {
             error_m,
             last_t_s: None,
             rng,
+            rate_rng: Rng::derive(seed, 0x6A56),
         })
     }
 
-    /// Reads the sensors at time `t_s` for the true pose.
-    pub fn read(&mut self, t_s: f64, north_m: f64, east_m: f64, heading_rad: f64) -> NavReading {
+    /// Reads the sensors at time `t_s` for the true pose, the true velocity
+    /// over ground (NED, m/s) and the true yaw rate (rad/s).
+    pub fn read(
+        &mut self,
+        t_s: f64,
+        north_m: f64,
+        east_m: f64,
+        heading_rad: f64,
+        velocity_ned_m_per_s: [f64; 2],
+        yaw_rate_rad_per_s: f64,
+    ) -> NavReading {
         let s = self.config.gnss_total_sigma_m();
         let tau = self.config.gnss_correlation_s;
         let a = match self.last_t_s {
@@ -109,6 +158,10 @@ impl NavSensors {
             north_m: north_m + self.error_m[0],
             east_m: east_m + self.error_m[1],
             heading_rad: heading_rad + self.config.heading_sigma_rad * self.rng.gaussian(),
+            velocity_ned_m_per_s: velocity_ned_m_per_s
+                .map(|v| v + self.config.velocity_sigma_m_per_s * self.rate_rng.gaussian()),
+            yaw_rate_rad_per_s: yaw_rate_rad_per_s
+                + self.config.yaw_rate_sigma_rad_per_s * self.rate_rng.gaussian(),
         }
     }
 }
@@ -125,7 +178,7 @@ mod tests {
         let n = 100_000;
         let mut sq = 0.0;
         for i in 0..n {
-            let r = s.read(i as f64 * 0.2, 0.0, 0.0, 0.0);
+            let r = s.read(i as f64 * 0.2, 0.0, 0.0, 0.0, [0.0; 2], 0.0);
             sq += r.north_m * r.north_m;
         }
         let sd = (sq / n as f64).sqrt();
@@ -135,8 +188,12 @@ mod tests {
     #[test]
     fn perfect_sensors_read_truth() {
         let mut s = NavSensors::new(SensorConfig::perfect(), 1).unwrap();
-        let r = s.read(1.0, 3.0, 4.0, 0.5);
+        let r = s.read(1.0, 3.0, 4.0, 0.5, [0.3, -0.1], 0.02);
         assert_eq!((r.north_m, r.east_m, r.heading_rad), (3.0, 4.0, 0.5));
+        assert_eq!(
+            (r.velocity_ned_m_per_s, r.yaw_rate_rad_per_s),
+            ([0.3, -0.1], 0.02)
+        );
         let bad = SensorConfig {
             heading_sigma_rad: -1.0,
             ..Default::default()
