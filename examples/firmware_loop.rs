@@ -135,9 +135,8 @@ const DELTA_M: f64 = 0.05;
 const GATE_M: f64 = 0.5;
 
 /// Which controller flies the buoy.
-#[derive(Clone, Copy)]
 enum Pilot {
-    Atc(ControlConfig),
+    Atc(Box<ControlConfig>),
     Follow,
 }
 
@@ -206,11 +205,18 @@ fn main() {
     // (name, pilot, UUV velocity, max final distance m, max fix RMS m, max time to sync s)
     for (name, pilot, uuv_velocity, max_final_m, max_rms_m, max_sync_s) in [
         // measured 0.010 m, 0.027 m, 70.8 s
-        ("paper", Pilot::Atc(paper), [0.0, 0.0], 0.03, 0.035, 85.0),
+        (
+            "paper",
+            Pilot::Atc(Box::new(paper)),
+            [0.0, 0.0],
+            0.03,
+            0.035,
+            85.0,
+        ),
         // measured 0.010 m, 0.027 m, 53.6 s
         (
             "steering",
-            Pilot::Atc(ControlConfig::steering()),
+            Pilot::Atc(Box::new(ControlConfig::steering())),
             [0.0, 0.0],
             0.03,
             0.035,
@@ -219,7 +225,7 @@ fn main() {
         // measured 0.132 m, 0.025 m, 53.6 s
         (
             "steering, UUV moving 0.3 m/s east",
-            Pilot::Atc(ControlConfig::steering()),
+            Pilot::Atc(Box::new(ControlConfig::steering())),
             [0.0, 0.3],
             0.2,
             0.035,
@@ -318,7 +324,7 @@ fn run(pilot: Pilot, uuv_velocity_ned: [f64; 2]) -> Report {
         ..FixConfig::default()
     });
     let mut controller = match pilot {
-        Pilot::Atc(config) => Some(Controller::new(config).expect("controller config")),
+        Pilot::Atc(config) => Some(Controller::new(*config).expect("controller config")),
         Pilot::Follow => None,
     };
     let mut follower = Follower::new(follower_config()).expect("follower config");

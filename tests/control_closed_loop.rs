@@ -194,11 +194,14 @@ fn paper_static_scenario_path_is_nearly_straight() {
     }
     let straight = 80f64.hypot(200.0);
     assert!(synced, "never synchronized");
+    // Measured: 215.56 m (1.0007 × the straight line) and 4 captures;
+    // asserted: 1.003 × (+0.3 %, a quarter of the paper's best excess of
+    // 0.55 %) and 1..=6 captures (the paper's MINHA 3° run made 13).
     assert!(
-        path_m < 1.02 * straight,
+        path_m < 1.003 * straight,
         "path {path_m} m vs straight {straight} m"
     );
-    assert!(captures >= 1, "{captures}");
+    assert!((1..=6).contains(&captures), "{captures}");
     if std::env::var("DBG").is_ok() {
         eprintln!("path {path_m:.3} m, straight {straight:.2} m, captures {captures}");
     }
@@ -246,4 +249,69 @@ fn corrected_boc_rule_turns_the_short_way() {
     if std::env::var("DBG").is_ok() {
         eprintln!("capture from 150°: corrected ∠BOC rule {corrected:.1} s, printed rule {paper:?} (120 s limit)");
     }
+}
+
+/// The published `RelativeFix` points the right way: with δ widened to 10 m
+/// (so Synchronize is reached at offsets of metres) and exact ranges, the
+/// fix's north/east equals the true UUV offset from O at every heading and
+/// offset tried. A mirrored or rotated offset would be metres off.
+#[test]
+fn relative_fix_north_east_is_the_true_vector() {
+    let mut config = ControlConfig::paper();
+    config.capture.sigma = 0.0;
+    config.capture.minha_rad = std::f64::consts::PI;
+    config.capture.trigger_rad = std::f64::consts::PI;
+    config.track.delta_m = 10.0;
+    config.track.sync_exit_m = 20.0;
+    let mut rng = Rng::new(2);
+    let mut checked = 0;
+    for heading_deg in [0.0, 37.0, 90.0, 160.0, 215.0, 300.0] {
+        for offset in [
+            [3.0, 0.0],
+            [0.0, 4.0],
+            [-2.5, 1.5],
+            [1.0, -5.0],
+            [-4.0, -3.0],
+        ] {
+            let mut c = Controller::new(config).unwrap();
+            let b = Buoy {
+                n_m: 10.0,
+                e_m: -7.0,
+                heading_rad: f64::to_radians(heading_deg),
+                speed_m_per_s: 0.0,
+                yaw_rate_rad_s: 0.0,
+            };
+            // First synchronize over a UUV 1 m dead ahead (capture ends only
+            // with ρ1 the smallest range), then move it to the offset: from
+            // Synchronize there is no re-capture, and 20 m is the exit.
+            let (s, c_) = b.heading_rad.sin_cos();
+            let ahead = [b.n_m + c_, b.e_m + s, 10.0];
+            let uuv = [b.n_m + offset[0], b.e_m + offset[1], 10.0];
+            let mut fix = None;
+            for k in 0..12 {
+                let t = 0.2 * k as f64;
+                let target = if k < 6 { ahead } else { uuv };
+                let r = b.ranges(target, 0.0, &mut rng);
+                let o = c.update(&ControlInput::with_ping(t, r, t, uuv[2], b.heading_rad));
+                if k == 5 {
+                    assert_eq!(o.state, ControlState::Synchronize, "{heading_deg}°");
+                }
+                if k >= 6 && o.state == ControlState::Synchronize {
+                    fix = o.fix;
+                }
+            }
+            let f = fix.unwrap_or_else(|| panic!("no fix at {heading_deg}°, {offset:?}"));
+            let err = (f.north_m - offset[0]).hypot(f.east_m - offset[1]);
+            // Exact ranges: the only error is the depth-based horizontal
+            // model's blend, centimetres at these offsets.
+            assert!(
+                err < 0.05,
+                "heading {heading_deg}°, offset {offset:?}: fix N {:.3} E {:.3} ({err:.3} m off)",
+                f.north_m,
+                f.east_m
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 30);
 }

@@ -18,10 +18,7 @@ fn line_uuv() -> UuvConfig {
 }
 
 fn mpc_for(sc: &Scenario) -> MpcController {
-    MpcController::new(
-        Mpc::new(MpcConfig::default(), sc.vehicle.clone()).unwrap(),
-        0.5,
-    )
+    MpcController::new(Mpc::new(MpcConfig::default(), sc.vehicle.clone()).unwrap())
 }
 
 #[test]
@@ -42,10 +39,14 @@ fn mpc_follows_a_moving_uuv_and_is_deterministic() {
         .collect();
     let mean = late.iter().sum::<f64>() / late.len() as f64;
     assert!(mean < 1.0, "mean distance {mean} m");
+    // Synchronization points under the common gate (the measured fix within 0.5 m).
     assert!(a
         .ticks
         .iter()
-        .any(|t| t.decision.phase == Phase::Synchronize));
+        .any(|t| tracking_buoy::sim::metrics::is_sync_point(
+            t,
+            tracking_buoy::sim::metrics::SYNC_GATE_M
+        )));
     assert!((a.uuv_path_m - 30.0).abs() < 0.01, "{}", a.uuv_path_m);
     assert!(a.buoy_path_m > 30.0);
 }
