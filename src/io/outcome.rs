@@ -1,0 +1,115 @@
+//! What the live runtime publishes per ping: a fix, or an explicit no-fix
+//! with its reason. Every sink (NMEA, MAVLink, HTTP) takes this one type,
+//! so a ping is never silently dropped and a stale fix is never re-sent as
+//! if new.
+
+use crate::geo::{GeoFix, UtcTime};
+use std::fmt;
+
+/// Why a ping gave no valid fix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoFixReason {
+    /// The ping was not detected (no arrival on enough channels).
+    NotDetected,
+    /// The ranges failed the consistency checks (eq. 1–3).
+    Rejected,
+    /// No usable buoy GNSS fix (none yet, quality 0, or older than allowed).
+    GnssStale,
+    /// No heading for the buoy (needed to rotate the array into NED).
+    HeadingMissing,
+    /// No UUV depth, or older than allowed.
+    DepthStale,
+    /// Audio samples were lost inside the ping's window.
+    AudioGap,
+    /// The solver did not converge / produced no position.
+    SolverFailed,
+}
+
+impl NoFixReason {
+    /// A short machine-readable name (JSON, logs).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            NoFixReason::NotDetected => "not_detected",
+            NoFixReason::Rejected => "rejected",
+            NoFixReason::GnssStale => "gnss_stale",
+            NoFixReason::HeadingMissing => "heading_missing",
+            NoFixReason::DepthStale => "depth_stale",
+            NoFixReason::AudioGap => "audio_gap",
+            NoFixReason::SolverFailed => "solver_failed",
+        }
+    }
+
+    /// The reason in plain words (page, stderr).
+    pub fn describe(self) -> &'static str {
+        match self {
+            NoFixReason::NotDetected => "the ping was not heard on enough hydrophones",
+            NoFixReason::Rejected => "the ranges failed the consistency check",
+            NoFixReason::GnssStale => "no current GNSS fix for the buoy",
+            NoFixReason::HeadingMissing => "no heading for the buoy",
+            NoFixReason::DepthStale => "no current UUV depth",
+            NoFixReason::AudioGap => "audio samples were lost during the ping",
+            NoFixReason::SolverFailed => "the position solver failed",
+        }
+    }
+}
+
+impl fmt::Display for NoFixReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.describe())
+    }
+}
+
+/// The buoy's attitude at the ping (for `$PSIMSNS`); unknown parts `None`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BuoyAttitude {
+    /// Roll, degrees (starboard down positive).
+    pub roll_deg: Option<f64>,
+    /// Pitch, degrees (bow up positive).
+    pub pitch_deg: Option<f64>,
+    /// True heading, degrees [0, 360).
+    pub heading_deg: Option<f64>,
+}
+
+/// One ping's result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PingOutcome {
+    /// A valid fix.
+    Fix(GeoFix),
+    /// No valid fix for this ping.
+    NoFix {
+        /// Emission index of the ping.
+        ping: u64,
+        /// Its emission time in UTC when the clock is known.
+        time_of_validity: Option<UtcTime>,
+        /// Why.
+        reason: NoFixReason,
+    },
+}
+
+impl PingOutcome {
+    /// The ping's emission index.
+    pub fn ping(&self) -> u64 {
+        match self {
+            PingOutcome::Fix(f) => f.ping,
+            PingOutcome::NoFix { ping, .. } => *ping,
+        }
+    }
+
+    /// The ping's emission time, when known.
+    pub fn time_of_validity(&self) -> Option<UtcTime> {
+        match self {
+            PingOutcome::Fix(f) => Some(f.time_of_validity),
+            PingOutcome::NoFix {
+                time_of_validity, ..
+            } => *time_of_validity,
+        }
+    }
+
+    /// The fix, if valid.
+    pub fn fix(&self) -> Option<&GeoFix> {
+        match self {
+            PingOutcome::Fix(f) => Some(f),
+            PingOutcome::NoFix { .. } => None,
+        }
+    }
+}
