@@ -137,14 +137,39 @@ fn headless_chromium_shows_a_fix_without_console_errors() {
         let mut ping = 0u64;
         while !sp.load(Ordering::Relaxed) && ping < 2000 {
             ping += 1;
+            // A UUV moving north at 0.2 m per ping, the buoy 3 m behind;
+            // pings 25 and 50 are not detected (early, so that the page,
+            // loaded after Chromium's ~2 s start, shows a current fix).
+            let north_m = 0.2 * ping as f64;
+            let lost = ping <= 50 && ping % 25 == 0;
             v.update(|s| {
-                s.push_buoy(-33.9 + ping as f64 * 1e-6, 151.2);
+                s.push_buoy(-33.9 + (north_m - 3.0) / 111_000.0, 151.2);
                 s.buoy.controller_state = Some("SYNC".into());
-                s.record_outcome(&PingOutcome::Fix(fix(ping, 3.0 + 0.01 * ping as f64)));
+                s.buoy.gnss_valid = true;
+                s.buoy.quality = Some(4);
+                s.buoy.heading_deg = Some(0.0);
+                if lost {
+                    s.record_outcome(&PingOutcome::NoFix {
+                        ping,
+                        time_of_validity: None,
+                        reason: NoFixReason::NotDetected,
+                    });
+                } else {
+                    s.record_outcome(&PingOutcome::Fix(fix(ping, north_m)));
+                }
+                let wobble = 0.02 * (ping as f64 * 0.7).sin();
                 s.push_ranges(RangeSample {
                     ping,
-                    range_m: [Some(30.0), Some(30.2), None],
-                    snr_db: [Some(20.0), Some(18.5), None],
+                    range_m: [
+                        Some(25.2 + wobble),
+                        Some(25.35 + wobble),
+                        (!lost).then_some(25.3),
+                    ],
+                    snr_db: [
+                        Some(20.0 + 2.0 * wobble * 50.0),
+                        Some(18.5),
+                        (!lost).then_some(17.0),
+                    ],
                 });
             });
             std::thread::sleep(Duration::from_millis(20));
@@ -168,6 +193,35 @@ fn headless_chromium_shows_a_fix_without_console_errors() {
         .arg(&url)
         .output()
         .unwrap();
+    // `TB_LIVE_SCREENSHOT=docs/figures/live_page.png cargo test --test
+    // io_http headless` also saves what the browser shows.
+    if let Some(png) = std::env::var_os("TB_LIVE_SCREENSHOT") {
+        let shot = std::process::Command::new(browser)
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--no-first-run",
+            ])
+            .args([
+                "--virtual-time-budget=3000",
+                "--window-size=1200,1000",
+                "--hide-scrollbars",
+            ])
+            .arg(format!("--user-data-dir={}", dir.display()))
+            .arg(format!(
+                "--screenshot={}",
+                std::path::Path::new(&png).display()
+            ))
+            .arg(&url)
+            .output()
+            .unwrap();
+        assert!(
+            shot.status.success(),
+            "{}",
+            String::from_utf8_lossy(&shot.stderr)
+        );
+    }
     stop.store(true, Ordering::Relaxed);
     feeder.join().unwrap();
     let _ = std::fs::remove_dir_all(&dir);
