@@ -29,6 +29,7 @@ pub mod fix;
 pub mod geo;
 pub mod geometry;
 pub mod io;
+pub mod pipeline;
 pub mod preprocess;
 pub mod ranging;
 pub mod rng;
