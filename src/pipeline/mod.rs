@@ -33,6 +33,7 @@
 
 pub mod clock;
 pub mod engine;
+pub mod feed;
 pub mod history;
 pub mod input;
 pub mod outcome;

@@ -27,6 +27,7 @@ pub mod ping;
 pub mod propagation;
 pub mod render;
 pub mod scenario;
+pub mod trial;
 
 pub use capture::{frames_for, truth_for, CaptureSynth};
 pub use clicks::ShrimpConfig;
