@@ -51,6 +51,13 @@ pub struct PipelineConfig {
     /// δ of the paper's synchronization test, m: the `paper` fix is
     /// published only while the horizontal distance from A is at most δ.
     pub sync_radius_m: f64,
+    /// Largest spread of the three channels' SNRs for a 3D fix, dB. The
+    /// hydrophones are 0.6 m apart, so a point source at ≥ 2 m reaches them
+    /// within 20·log10(2.6/2) = 2.3 dB of each other; each SNR estimate
+    /// (40 samples) scatters by ≈ 1 dB (1σ) near 20 dB, so the difference of
+    /// two by √2 dB; 2.3 + 3·√2 ≈ 6.5 dB. A wider spread means one channel's
+    /// fit is distorted (its phase cannot be trusted).
+    pub max_snr_spread_db: f64,
     /// Compute the paper's fix.
     pub paper: bool,
     /// Compute the 3D fix.
@@ -83,6 +90,7 @@ impl PipelineConfig {
             fix: FixConfig::default(),
             limits: InputLimits::default(),
             sync_radius_m: 0.05,
+            max_snr_spread_db: 6.5,
             paper: true,
             fix3d: true,
             beacon_id: 1,
@@ -648,6 +656,19 @@ impl Pipeline {
         b: &BuoySample,
         depth_m: f64,
     ) -> Result<MethodFix, NoFixReason> {
+        let (lo, hi) = r
+            .channels
+            .iter()
+            .flatten()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| {
+                let s = f64::from(a.snr_db);
+                (lo.min(s), hi.max(s))
+            });
+        if hi - lo > self.config.max_snr_spread_db {
+            return Err(NoFixReason::InconsistentChannels {
+                snr_spread_db: hi - lo,
+            });
+        }
         let fix = match self.solver.solve_record(r, depth_m, FixMode::CarrierPhase) {
             Ok(Some(f)) => f,
             Ok(None) => {

@@ -82,6 +82,13 @@ pub enum NoFixReason {
         /// Second-best over best score.
         ratio: f64,
     },
+    /// The channels' SNRs differ by more than a point source 0.6 m across
+    /// can explain: one channel's fit is distorted and its phase not to be
+    /// trusted (see `PipelineConfig::max_snr_spread_db`).
+    InconsistentChannels {
+        /// Highest minus lowest channel SNR, dB.
+        snr_spread_db: f64,
+    },
     /// The 3D solver refused the ranges.
     Solver(FixError),
     /// Geolocation refused the inputs.
@@ -100,6 +107,7 @@ impl NoFixReason {
             NoFixReason::ClockMismatch { .. } => "clock_mismatch",
             NoFixReason::NotSynchronized { .. } => "not_synchronized",
             NoFixReason::AmbiguousCycles { .. } => "ambiguous_cycles",
+            NoFixReason::InconsistentChannels { .. } => "inconsistent_channels",
             NoFixReason::Solver(_) => "solver",
             NoFixReason::Geo(_) => "geo",
         }
@@ -146,6 +154,10 @@ impl fmt::Display for NoFixReason {
             NoFixReason::AmbiguousCycles { ratio } => {
                 write!(f, "carrier cycles doubtful (ratio {ratio:.2})")
             }
+            NoFixReason::InconsistentChannels { snr_spread_db } => write!(
+                f,
+                "channel SNRs {snr_spread_db:.1} dB apart: a distorted arrival"
+            ),
             NoFixReason::Solver(e) => write!(f, "3D fix: {e}"),
             NoFixReason::Geo(e) => write!(f, "geolocation: {e}"),
         }
