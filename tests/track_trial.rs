@@ -75,8 +75,14 @@ fn run(cfg: &TrialConfig, ppm: f64) -> (Vec<PingOutcome>, HashMap<u64, Truth>) {
     let d = BufReader::new(File::open(dir.path().join("trial_depth.csv")).unwrap());
     let mut feeds = SideFeeds::new(g, d, None);
     let mut out = Vec::new();
-    run_offline(&mut p, &mut wav, &mut feeds, &mut |o: &PingOutcome| out.push(*o), &mut |_| {})
-        .unwrap();
+    run_offline(
+        &mut p,
+        &mut wav,
+        &mut feeds,
+        &mut |o: &PingOutcome| out.push(*o),
+        &mut |_| {},
+    )
+    .unwrap();
     (out, truth)
 }
 
@@ -113,7 +119,9 @@ fn long_trial_meets_the_track_goals() {
     let (mut sync_pings, mut follow_pings, mut standoff_pings) = (0, 0, 0);
     let mut predicted_follow = Vec::new();
     for o in &out {
-        let Some(t) = truth.get(&o.ping) else { continue };
+        let Some(t) = truth.get(&o.ping) else {
+            continue;
+        };
         if (2.0..=10.0).contains(&t.from_o_m) {
             follow_pings += 1;
         }

@@ -9,6 +9,8 @@ mod info;
 mod locate;
 mod simulate;
 mod synth;
+mod track;
+mod trial;
 
 /// An error the CLI reports as one line on stderr before exiting non-zero.
 #[derive(Debug)]
@@ -58,6 +60,10 @@ enum Command {
     Locate(locate::Args),
     /// Run one of the paper's experiments in the closed-loop simulator.
     Simulate(simulate::Args),
+    /// Turn a recorded trial (hydrophone WAV, buoy NMEA log, UUV depth CSV) into the UUV's track.
+    Track(track::Args),
+    /// Write a synthesized sea trial: WAV, NMEA log, depth CSV and truth from a known UUV path.
+    Trial(trial::Args),
 }
 
 /// Parses the arguments, runs the subcommand, maps errors to exit codes.
@@ -69,6 +75,8 @@ pub fn main() -> ExitCode {
         Command::Synth(args) => synth::run(args),
         Command::Locate(args) => locate::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Track(args) => track::run(args),
+        Command::Trial(args) => trial::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

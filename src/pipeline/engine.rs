@@ -656,14 +656,14 @@ impl Pipeline {
         b: &BuoySample,
         depth_m: f64,
     ) -> Result<MethodFix, NoFixReason> {
-        let (lo, hi) = r
-            .channels
-            .iter()
-            .flatten()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| {
-                let s = f64::from(a.snr_db);
-                (lo.min(s), hi.max(s))
-            });
+        let (lo, hi) =
+            r.channels
+                .iter()
+                .flatten()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| {
+                    let s = f64::from(a.snr_db);
+                    (lo.min(s), hi.max(s))
+                });
         if hi - lo > self.config.max_snr_spread_db {
             return Err(NoFixReason::InconsistentChannels {
                 snr_spread_db: hi - lo,

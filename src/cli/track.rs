@@ -1,0 +1,849 @@
+//! `tracking-buoy track`: a recorded trial (hydrophone WAV, the buoy's NMEA
+//! log, the UUV's depth log) → the UUV's track, by the pipeline that the
+//! live `run` uses too (`tracking_buoy::pipeline`). See `docs/track.md`.
+
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::{self, BufReader, BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use tracking_buoy::acoustics::SoundSpeed;
+use tracking_buoy::geo::ecef::{ecef_delta_to_ned, geodetic_to_ecef};
+use tracking_buoy::geo::{Ellipsoid, GeoFix, Installation, Locator, UtcTime};
+use tracking_buoy::geometry::ArrayGeometry;
+use tracking_buoy::io::nmea::{write_gga, write_gst, write_psimssb, NmeaWriterConfig, SentenceBuf};
+use tracking_buoy::io::wav::CaptureReader;
+use tracking_buoy::pipeline::feed::{parse_iso8601, run_offline, SideFeeds};
+use tracking_buoy::pipeline::{
+    EmissionGrid, FixMethod, NoFixReason, PingOutcome, Pipeline, PipelineConfig, SampleClock,
+};
+use tracking_buoy::sim::plot::{draw_chart, Chart, Legend, Series, Style};
+use tracking_buoy::waveform::Waveform;
+
+use super::{CliError, CliResult};
+
+/// Arguments of `track`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The hydrophone capture(s): WAV files or folders of them (channels A, B, C).
+    #[arg(long, required = true, num_args = 1..)]
+    pub wav: Vec<PathBuf>,
+    /// The buoy's NMEA 0183 log (GGA + HDT, RMC for the date).
+    #[arg(long)]
+    pub gnss: PathBuf,
+    /// The UUV's depth log: CSV with the columns time_utc,depth_m.
+    #[arg(long)]
+    pub depth: PathBuf,
+    /// UTC of each WAV's first sample (ISO 8601), once per WAV, in order.
+    #[arg(long, num_args = 1..)]
+    pub wav_start: Vec<String>,
+    /// Emission epoch (ISO 8601); default midnight UTC of the capture's day.
+    #[arg(long)]
+    pub emission_epoch: Option<String>,
+    /// Emission interval T, s.
+    #[arg(long, default_value_t = 0.2)]
+    pub interval: f64,
+    /// Sound-card rate error, ppm (+ = fast), applied to the sample times.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub clock_ppm: f64,
+    /// Output folder (one subfolder per WAV when there are several).
+    #[arg(long, default_value = "track-out")]
+    pub out: PathBuf,
+    /// Sound speed, m/s.
+    #[arg(long, default_value_t = 1500.0)]
+    pub sound_speed: f64,
+    /// Pulse length, ms.
+    #[arg(long, default_value_t = 1.0)]
+    pub pulse_ms: f64,
+    /// Pulse carrier, Hz.
+    #[arg(long, default_value_t = 10_000.0)]
+    pub carrier_hz: f64,
+    /// Hydrophone depth below the waterline, m.
+    #[arg(long, default_value_t = 0.3)]
+    pub hydrophone_depth: f64,
+    /// GNSS antenna in the buoy frame from the array centre at the
+    /// waterline, m: X (starboard),Y (forward),Z (up).
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub antenna_offset: String,
+    /// Depth gaps longer than this leave the ping without depth, s.
+    #[arg(long, default_value_t = 2.0)]
+    pub max_depth_gap: f64,
+    /// δ of the paper's synchronization test, m.
+    #[arg(long, default_value_t = 0.05)]
+    pub sync_radius: f64,
+    /// Do not draw PNG plots or the HTML report.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// One capture to process.
+#[derive(Clone, Debug)]
+struct Job {
+    wav: PathBuf,
+    start: UtcTime,
+    out: PathBuf,
+}
+
+#[derive(Clone, Debug)]
+struct Settings {
+    jobs: Vec<Job>,
+    gnss: PathBuf,
+    depth: PathBuf,
+    epoch: Option<UtcTime>,
+    interval_s: f64,
+    clock_ppm: f64,
+    waveform: Waveform,
+    sound_speed: f64,
+    installation: Installation,
+    max_depth_gap_s: f64,
+    sync_radius_m: f64,
+    plots: bool,
+}
+
+fn time_arg(flag: &str, s: &str) -> Result<UtcTime, CliError> {
+    parse_iso8601(s).ok_or_else(|| {
+        CliError::new(format!(
+            "{flag} `{s}`: not an ISO 8601 UTC time (e.g. 2026-03-14T02:10:00.013Z)"
+        ))
+    })
+}
+
+fn settings(a: Args) -> Result<Settings, CliError> {
+    let mut wavs = Vec::new();
+    for w in &a.wav {
+        if w.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(w)
+                .map_err(|e| CliError::new(format!("--wav {}: {e}", w.display())))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("wav")))
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                return Err(CliError::new(format!(
+                    "--wav {}: no .wav files in the folder",
+                    w.display()
+                )));
+            }
+            wavs.extend(found);
+        } else {
+            wavs.push(w.clone());
+        }
+    }
+    if a.wav_start.len() != wavs.len() {
+        return Err(CliError::new(format!(
+            "--wav-start: {} given for {} WAV file(s); give the UTC time of the first sample of each (these WAVs carry no bext start time)",
+            a.wav_start.len(),
+            wavs.len()
+        )));
+    }
+    let several = wavs.len() > 1;
+    let mut jobs = Vec::new();
+    for (w, s) in wavs.into_iter().zip(&a.wav_start) {
+        let start = time_arg("--wav-start", s)?;
+        let out = if several {
+            a.out.join(w.file_stem().unwrap_or_default())
+        } else {
+            a.out.clone()
+        };
+        jobs.push(Job { wav: w, start, out });
+    }
+    if !(a.interval.is_finite() && a.interval > 0.0) {
+        return Err(CliError::new(format!(
+            "--interval {} s must be positive",
+            a.interval
+        )));
+    }
+    if !(SoundSpeed::Constant {
+        m_per_s: a.sound_speed,
+    })
+    .is_plausible()
+    {
+        return Err(CliError::new(format!(
+            "--sound-speed {} m/s is not a plausible sound speed in water (1300-1800 m/s)",
+            a.sound_speed
+        )));
+    }
+    let waveform = Waveform::tone(a.carrier_hz, a.pulse_ms * 1e-3);
+    waveform
+        .validate()
+        .map_err(|e| CliError::new(format!("--carrier-hz/--pulse-ms: {e}")))?;
+    if !(a.hydrophone_depth.is_finite() && a.hydrophone_depth > 0.0) {
+        return Err(CliError::new(format!(
+            "--hydrophone-depth {} m must be positive (below the waterline)",
+            a.hydrophone_depth
+        )));
+    }
+    let v: Vec<f64> = a
+        .antenna_offset
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .ok()
+        .filter(|v: &Vec<f64>| v.len() == 3 && v.iter().all(|x| x.is_finite()))
+        .ok_or_else(|| {
+            CliError::new(format!(
+                "--antenna-offset `{}`: need X,Y,Z in metres, e.g. 0,-0.2,1.2",
+                a.antenna_offset
+            ))
+        })?;
+    for (flag, x) in [
+        ("--max-depth-gap", a.max_depth_gap),
+        ("--sync-radius", a.sync_radius),
+    ] {
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(CliError::new(format!("{flag} {x} must be finite and >= 0")));
+        }
+    }
+    if !(a.clock_ppm.is_finite() && a.clock_ppm.abs() < 10_000.0) {
+        return Err(CliError::new(format!(
+            "--clock-ppm {} is not a plausible rate error",
+            a.clock_ppm
+        )));
+    }
+    Ok(Settings {
+        jobs,
+        gnss: a.gnss,
+        depth: a.depth,
+        epoch: a
+            .emission_epoch
+            .as_deref()
+            .map(|s| time_arg("--emission-epoch", s))
+            .transpose()?,
+        interval_s: a.interval,
+        clock_ppm: a.clock_ppm,
+        waveform,
+        sound_speed: a.sound_speed,
+        installation: Installation {
+            antenna_body_m: [v[0], v[1], v[2]],
+            geometry: ArrayGeometry {
+                hydrophone_depth_m: a.hydrophone_depth,
+                ..ArrayGeometry::default()
+            },
+        },
+        max_depth_gap_s: a.max_depth_gap,
+        sync_radius_m: a.sync_radius,
+        plots: !a.no_plots,
+    })
+}
+
+/// Parses, validates, tracks every capture (in parallel).
+pub fn run(args: Args) -> CliResult {
+    let s = settings(args)?;
+    let results: Vec<Result<String, CliError>> =
+        s.jobs.par_iter().map(|j| track_one(&s, j)).collect();
+    let mut failed = None;
+    for r in results {
+        match r {
+            Ok(summary) => print!("{summary}"),
+            Err(e) => {
+                eprintln!("tracking-buoy: error: {e}");
+                failed = Some(e);
+            }
+        }
+    }
+    match failed {
+        Some(e) if s.jobs.len() == 1 => Err(e),
+        Some(_) => Err(CliError::new("some captures produced no track (see above)")),
+        None => Ok(()),
+    }
+}
+
+/// What the summary, plots and exports need of each ping (small: ~100 B).
+#[derive(Clone, Copy, Debug)]
+struct PingRow {
+    t_s: f64,
+    ranges: [Option<f64>; 3],
+    snr: [Option<f64>; 3],
+    buoy: Option<(f64, f64)>,
+    fix3d: Option<GeoFix>,
+    paper: Option<GeoFix>,
+    reason: Option<NoFixReason>,
+}
+
+fn iso(t: UtcTime) -> String {
+    let mut s = String::new();
+    let _ = t.parts().write_iso8601(&mut s);
+    s
+}
+
+fn opt(v: Option<f64>, d: usize) -> String {
+    v.map_or(String::new(), |x| format!("{x:.d$}"))
+}
+
+const CSV_HEADER: &str = "time_utc,ping,method,status,reason,uuv_lat_deg,uuv_lon_deg,uuv_alt_m,uuv_depth_m,h_acc_m,v_acc_m,rho1_m,rho2_m,rho3_m,quality1,quality2,quality3,snr1_db,snr2_db,snr3_db,buoy_lat_deg,buoy_lon_deg,buoy_alt_m,buoy_heading_deg";
+
+fn csv_rows(o: &PingOutcome, out: &mut String) {
+    for method in [FixMethod::Paper, FixMethod::Fix3d] {
+        let _ = write!(out, "{},{},{},", iso(o.emission), o.ping, method.as_str());
+        match o.fix(method) {
+            Ok(f) => {
+                let g = &f.geo;
+                let _ = write!(
+                    out,
+                    "fix,,{:.9},{:.9},{:.4},{:.4},{:.4},{:.4}",
+                    g.position.lat_deg,
+                    g.position.lon_deg,
+                    g.position.alt_m,
+                    g.depth_m,
+                    g.horizontal_sigma_m,
+                    g.vertical_sigma_m
+                );
+            }
+            Err(r) => {
+                let _ = write!(out, "no_fix,{},,,,{},,", r.code(), opt(o.depth_m.ok(), 4));
+            }
+        }
+        for c in &o.record.channels {
+            let _ = write!(out, ",{}", opt(c.map(|a| a.range_m), 4));
+        }
+        for c in &o.record.channels {
+            let _ = write!(out, ",{}", c.map_or("none", |a| a.quality.as_str()));
+        }
+        for c in &o.record.channels {
+            let _ = write!(out, ",{}", opt(c.map(|a| f64::from(a.snr_db)), 2));
+        }
+        match &o.buoy {
+            Ok(b) => {
+                let _ = writeln!(
+                    out,
+                    ",{:.9},{:.9},{:.4},{:.3}",
+                    b.state.antenna.lat_deg,
+                    b.state.antenna.lon_deg,
+                    b.state.antenna.alt_m,
+                    b.state.attitude.heading_deg
+                );
+            }
+            Err(_) => out.push_str(",,,,\n"),
+        }
+    }
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> CliError {
+    CliError::new(format!("{}: {e}", path.display()))
+}
+
+fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
+    let name = job.wav.display().to_string();
+    let mut wav = CaptureReader::open(&job.wav, &s.waveform).map_err(|e| io_err(&job.wav, e))?;
+    let info = *wav.info();
+    let clock = SampleClock {
+        start_unix_s: job.start.unix_s,
+        nominal_rate_hz: f64::from(info.sample_rate_hz),
+        rate_error_ppm: s.clock_ppm,
+    };
+    let grid = match s.epoch {
+        Some(e) => EmissionGrid {
+            epoch_unix_s: e.unix_s,
+            interval_s: s.interval_s,
+        },
+        None => EmissionGrid::midnight_of(job.start, s.interval_s),
+    };
+    let mut pc = PipelineConfig::new(clock, grid);
+    pc.ranging.sound_speed = SoundSpeed::Constant {
+        m_per_s: s.sound_speed,
+    };
+    pc.ranging.waveform = s.waveform;
+    pc.fix.geometry = s.installation.geometry;
+    pc.fix.carrier_hz = s.waveform.carrier_hz;
+    pc.fix.sound_speed_m_per_s = s.sound_speed;
+    pc.locator = Locator {
+        installation: s.installation,
+        ..Locator::default()
+    };
+    pc.limits.depth_max_gap_s = s.max_depth_gap_s;
+    pc.sync_radius_m = s.sync_radius_m;
+    let mut pipeline = Pipeline::new(pc).map_err(|e| CliError::new(format!("{name}: {e}")))?;
+    let gnss = File::open(&s.gnss).map_err(|e| io_err(&s.gnss, e))?;
+    let depth = File::open(&s.depth).map_err(|e| io_err(&s.depth, e))?;
+    if depth.metadata().map(|m| m.len()).unwrap_or(0) == 0 {
+        return Err(CliError::new(format!(
+            "{}: the depth log is empty (need a header time_utc,depth_m and rows covering {} to {})",
+            s.depth.display(),
+            iso(job.start),
+            iso(UtcTime { unix_s: job.start.unix_s + info.duration_s() })
+        )));
+    }
+    let p = job.start.parts();
+    let mut feeds = SideFeeds::new(
+        BufReader::new(gnss),
+        BufReader::new(depth),
+        Some((p.year, p.month, p.day)),
+    );
+    std::fs::create_dir_all(&job.out).map_err(|e| io_err(&job.out, e))?;
+    let csv_path = job.out.join("track.csv");
+    let mut csv = BufWriter::new(File::create(&csv_path).map_err(|e| io_err(&csv_path, e))?);
+    writeln!(csv, "{CSV_HEADER}").map_err(|e| io_err(&csv_path, e))?;
+    let nmea_path = job.out.join("fixes.nmea");
+    let mut nmea = BufWriter::new(File::create(&nmea_path).map_err(|e| io_err(&nmea_path, e))?);
+    let mut rows: Vec<PingRow> = Vec::new();
+    let mut line = String::new();
+    let mut sb = SentenceBuf::new();
+    let wcfg = NmeaWriterConfig::default();
+    let mut write_err: Option<CliError> = None;
+    let bar = progress(info.frames, &name);
+    let mut sink = |o: &PingOutcome| {
+        line.clear();
+        csv_rows(o, &mut line);
+        let best = o.fix3d.as_ref().or(o.paper.as_ref()).ok().map(|f| f.geo);
+        if let Some(g) = &best {
+            for s in [
+                write_gga(g, &wcfg, &mut sb).map(str::to_owned),
+                write_gst(g, &wcfg, &mut sb).map(str::to_owned),
+                write_psimssb(g, &wcfg, &mut sb).map(str::to_owned),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                if let Err(e) = write!(nmea, "{s}\r\n") {
+                    write_err.get_or_insert(io_err(&nmea_path, e));
+                }
+            }
+        }
+        if let Err(e) = csv.write_all(line.as_bytes()) {
+            write_err.get_or_insert(io_err(&csv_path, e));
+        }
+        let reason = match (&o.fix3d, &o.paper) {
+            (Err(r), Err(_)) => Some(*r),
+            _ => None,
+        };
+        rows.push(PingRow {
+            t_s: o.emission.unix_s - job.start.unix_s,
+            ranges: o.record.ranges_m(),
+            snr: o.record.channels.map(|c| c.map(|a| f64::from(a.snr_db))),
+            buoy: o
+                .buoy
+                .ok()
+                .map(|b| (b.state.antenna.lat_deg, b.state.antenna.lon_deg)),
+            fix3d: o.fix3d.ok().map(|f| f.geo),
+            paper: o.paper.ok().map(|f| f.geo),
+            reason,
+        });
+    };
+    let run = run_offline(&mut pipeline, &mut wav, &mut feeds, &mut sink, &mut |n| {
+        if let Some(b) = &bar {
+            b.set_position(n);
+        }
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    run.map_err(|(what, e)| {
+        let path = match what {
+            "wav" => &job.wav,
+            "gnss" => &s.gnss,
+            _ => &s.depth,
+        };
+        io_err(path, e)
+    })?;
+    if let Some(e) = write_err {
+        return Err(e);
+    }
+    csv.flush().map_err(|e| io_err(&csv_path, e))?;
+    nmea.flush().map_err(|e| io_err(&nmea_path, e))?;
+    let c = pipeline.counters();
+    let cap0 = job.start;
+    let cap1 = UtcTime {
+        unix_s: job.start.unix_s + info.duration_s() / (1.0 + s.clock_ppm * 1e-6),
+    };
+    let fixes = rows
+        .iter()
+        .filter(|r| r.fix3d.is_some() || r.paper.is_some())
+        .count();
+
+    // Bad input, named with its time range.
+    if fixes == 0 {
+        let span = |sp: Option<(f64, f64)>| {
+            sp.map_or("nothing".to_string(), |(a, b)| {
+                format!(
+                    "{} to {}",
+                    iso(UtcTime { unix_s: a }),
+                    iso(UtcTime { unix_s: b })
+                )
+            })
+        };
+        let capture = format!("{} to {}", iso(cap0), iso(cap1));
+        let count = |code: &str| {
+            rows.iter()
+                .filter(|r| r.reason.is_some_and(|x| x.code() == code))
+                .count()
+        };
+        let msg = if feeds.depth_samples == 0 {
+            format!(
+                "{}: no depth samples (empty depth log); the capture covers {capture}",
+                s.depth.display()
+            )
+        } else if c.detected == 0 || count("clock_mismatch") * 2 > rows.len() {
+            format!(
+                "{name}: clock mismatch: no pings where the emission grid says (epoch {}, every {} s) in {capture}; check --wav-start, --emission-epoch, --interval and --clock-ppm",
+                iso(UtcTime { unix_s: grid.epoch_unix_s }),
+                s.interval_s
+            )
+        } else if count("no_gnss") + count("stale_heading") > 0 {
+            format!(
+                "{}: the GNSS log ({}) does not cover the capture ({capture})",
+                s.gnss.display(),
+                span(feeds.gnss_span)
+            )
+        } else if count("no_depth") > 0 {
+            format!(
+                "{}: the depth log ({}) does not cover the capture ({capture})",
+                s.depth.display(),
+                span(feeds.depth_span)
+            )
+        } else {
+            format!("{name}: {} pings, none fixed", rows.len())
+        };
+        return Err(CliError::new(msg));
+    }
+    write_geojson_gpx(&job.out, &rows)?;
+    if s.plots {
+        plots_and_report(
+            &job.out,
+            &rows,
+            s,
+            &name,
+            &summary_text(&name, &rows, &c, s, cap0, cap1, fixes),
+        )?;
+    }
+    Ok(summary_text(&name, &rows, &c, s, cap0, cap1, fixes))
+}
+
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[(((v.len() - 1) as f64) * p).round() as usize]
+}
+
+fn summary_text(
+    name: &str,
+    rows: &[PingRow],
+    c: &tracking_buoy::pipeline::PipelineCounters,
+    s: &Settings,
+    cap0: UtcTime,
+    cap1: UtcTime,
+    fixes: usize,
+) -> String {
+    let n3 = rows.iter().filter(|r| r.fix3d.is_some()).count();
+    let np = rows.iter().filter(|r| r.paper.is_some()).count();
+    // Gaps: runs of pings without any fix longer than one second.
+    let mut gaps = 0;
+    let mut run = 0usize;
+    let per_s = (1.0 / s.interval_s).round() as usize;
+    for r in rows {
+        if r.fix3d.is_none() && r.paper.is_none() {
+            run += 1;
+        } else {
+            if run > per_s {
+                gaps += 1;
+            }
+            run = 0;
+        }
+    }
+    if run > per_s {
+        gaps += 1;
+    }
+    let mut acc: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| r.fix3d.map(|f| f.horizontal_sigma_m))
+        .collect();
+    let med = percentile(&mut acc, 0.5);
+    let p95 = percentile(&mut acc, 0.95);
+    let partial = (fixes as f64) < 0.5 * rows.len() as f64;
+    let clock = if s.clock_ppm != 0.0 {
+        format!("--clock-ppm {} (by hand)", s.clock_ppm)
+    } else {
+        "nominal sample rate (no PPS channel, --clock-ppm 0)".to_string()
+    };
+    format!(
+        "{name}: {} to {}{}\n  pings {}, detected {}, fixes fix3d {n3}, paper {np}, gaps (> 1 s without a fix) {gaps}\n  fix3d error estimate (1 sigma horizontal): median {med:.3} m, p95 {p95:.3} m\n  clock: {clock}\n",
+        iso(cap0),
+        iso(cap1),
+        if partial { " [PARTIAL: fewer than half of the pings fixed]" } else { "" },
+        rows.len(),
+        c.detected,
+    )
+}
+
+fn progress(frames: u64, name: &str) -> Option<indicatif::ProgressBar> {
+    if !io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(frames);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
+        "{{spinner}} track {name} [{{bar:40}}] {{percent:>3}}% eta {{eta}}"
+    )) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    Some(bar)
+}
+
+fn write_geojson_gpx(dir: &Path, rows: &[PingRow]) -> Result<(), CliError> {
+    let path = dir.join("track.geojson");
+    let mut g = String::from("{\"type\":\"FeatureCollection\",\"features\":[");
+    let mut first = true;
+    let mut line = Vec::new();
+    for r in rows {
+        for (m, f) in [("fix3d", r.fix3d), ("paper", r.paper)] {
+            let Some(f) = f else { continue };
+            if !first {
+                g.push(',');
+            }
+            first = false;
+            let _ = write!(
+                g,
+                "\n{{\"type\":\"Feature\",\"geometry\":{{\"type\":\"Point\",\"coordinates\":[{:.9},{:.9},{:.4}]}},\"properties\":{{\"time_utc\":\"{}\",\"method\":\"{m}\",\"ping\":{},\"depth_m\":{:.4},\"h_acc_m\":{:.4}}}}}",
+                f.position.lon_deg,
+                f.position.lat_deg,
+                f.position.alt_m,
+                iso(f.time_of_validity),
+                f.ping,
+                f.depth_m,
+                f.horizontal_sigma_m
+            );
+            if m == "fix3d" {
+                line.push(f);
+            }
+        }
+    }
+    if line.len() >= 2 {
+        g.push_str(
+            ",\n{\"type\":\"Feature\",\"geometry\":{\"type\":\"LineString\",\"coordinates\":[",
+        );
+        for (i, f) in line.iter().enumerate() {
+            let _ = write!(
+                g,
+                "{}[{:.9},{:.9},{:.4}]",
+                if i > 0 { "," } else { "" },
+                f.position.lon_deg,
+                f.position.lat_deg,
+                f.position.alt_m
+            );
+        }
+        g.push_str("]},\"properties\":{\"method\":\"fix3d\",\"name\":\"UUV track\"}}");
+    }
+    g.push_str("\n]}\n");
+    std::fs::write(&path, g).map_err(|e| io_err(&path, e))?;
+    let path = dir.join("track.gpx");
+    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<gpx version=\"1.1\" creator=\"tracking-buoy\" xmlns=\"http://www.topografix.com/GPX/1/1\">\n<trk><name>UUV (fix3d)</name><trkseg>\n");
+    for f in &line {
+        let _ = writeln!(
+            x,
+            "<trkpt lat=\"{:.9}\" lon=\"{:.9}\"><ele>{:.4}</ele><time>{}</time></trkpt>",
+            f.position.lat_deg,
+            f.position.lon_deg,
+            f.position.alt_m,
+            iso(f.time_of_validity)
+        );
+    }
+    x.push_str("</trkseg></trk>\n</gpx>\n");
+    std::fs::write(&path, x).map_err(|e| io_err(&path, e))
+}
+
+fn base64(data: &[u8]) -> String {
+    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::with_capacity(data.len().div_ceil(3) * 4);
+    for c in data.chunks(3) {
+        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for i in 0..4 {
+            if i <= c.len() {
+                s.push(T[((n >> (18 - 6 * i)) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+fn plots_and_report(
+    dir: &Path,
+    rows: &[PingRow],
+    s: &Settings,
+    name: &str,
+    summary: &str,
+) -> Result<(), CliError> {
+    // Local metres about the first buoy position.
+    let Some(origin) = rows.iter().find_map(|r| r.buoy) else {
+        return Ok(());
+    };
+    let ell = Ellipsoid::WGS84;
+    let o = geodetic_to_ecef(&ell, origin.0, origin.1, 0.0);
+    let local = |lat: f64, lon: f64| {
+        let p = geodetic_to_ecef(&ell, lat, lon, 0.0);
+        let d = ecef_delta_to_ned(origin.0, origin.1, [p[0] - o[0], p[1] - o[1], p[2] - o[2]]);
+        (d[1], d[0])
+    };
+    let series = |label: &str, color, style, points: Vec<(f64, f64)>| Series {
+        label: label.into(),
+        points,
+        color,
+        style,
+    };
+    let chart = |title: &str, x: &str, y: &str, series: Vec<Series>, equal| Chart {
+        title: title.into(),
+        x_label: x.into(),
+        y_label: y.into(),
+        series,
+        equal_aspect: equal,
+        y_range: None,
+        legend: Legend::UpperRight,
+    };
+    let buoy: Vec<_> = rows
+        .iter()
+        .filter_map(|r| r.buoy.map(|b| local(b.0, b.1)))
+        .collect();
+    let uuv: Vec<_> = rows
+        .iter()
+        .filter_map(|r| {
+            r.fix3d
+                .map(|f| local(f.position.lat_deg, f.position.lon_deg))
+        })
+        .collect();
+    let paper: Vec<_> = rows
+        .iter()
+        .filter_map(|r| {
+            r.paper
+                .map(|f| local(f.position.lat_deg, f.position.lon_deg))
+        })
+        .collect();
+    let t = |r: &PingRow| r.t_s;
+    let mut charts = vec![
+        (
+            "map.png",
+            chart(
+                "Buoy and UUV tracks (local metres, east/north of the first buoy fix)",
+                "east (m)",
+                "north (m)",
+                vec![
+                    series("buoy antenna", 0, Style::Line, buoy),
+                    series("UUV fix3d", 1, Style::Points, uuv),
+                    series("UUV paper", 2, Style::Markers, paper),
+                ],
+                true,
+            ),
+        ),
+        (
+            "ranges.png",
+            chart(
+                "Slant ranges",
+                "time since capture start (s)",
+                "range (m)",
+                (0..3)
+                    .map(|k| {
+                        series(
+                            ["rho1 (A)", "rho2 (B)", "rho3 (C)"][k],
+                            k,
+                            Style::Points,
+                            rows.iter()
+                                .filter_map(|r| r.ranges[k].map(|v| (t(r), v)))
+                                .collect(),
+                        )
+                    })
+                    .collect(),
+                false,
+            ),
+        ),
+        (
+            "snr.png",
+            chart(
+                "SNR per channel",
+                "time since capture start (s)",
+                "SNR (dB)",
+                (0..3)
+                    .map(|k| {
+                        series(
+                            ["A", "B", "C"][k],
+                            k,
+                            Style::Points,
+                            rows.iter()
+                                .filter_map(|r| r.snr[k].map(|v| (t(r), v)))
+                                .collect(),
+                        )
+                    })
+                    .collect(),
+                false,
+            ),
+        ),
+        (
+            "error.png",
+            chart(
+                "Fix error estimate (1 sigma horizontal)",
+                "time since capture start (s)",
+                "h_acc (m)",
+                vec![series(
+                    "fix3d",
+                    1,
+                    Style::Points,
+                    rows.iter()
+                        .filter_map(|r| r.fix3d.map(|f| (t(r), f.horizontal_sigma_m)))
+                        .collect(),
+                )],
+                false,
+            ),
+        ),
+        (
+            "clock.png",
+            chart(
+                "Clock correction applied to the sample times",
+                "time since capture start (s)",
+                "correction (ms)",
+                vec![series(
+                    &format!("{} ppm", s.clock_ppm),
+                    3,
+                    Style::Line,
+                    rows.iter()
+                        .map(|r| (t(r), -r.t_s * s.clock_ppm * 1e-6 * 1e3))
+                        .collect(),
+                )],
+                false,
+            ),
+        ),
+    ];
+    let mut html = format!(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>tracking-buoy track: {n}</title></head><body style=\"font-family:sans-serif\"><h1>UUV track: {n}</h1><pre>{sum}</pre>",
+        n = html_escape(name),
+        sum = html_escape(summary)
+    );
+    for (file, c) in charts.drain(..) {
+        let path = dir.join(file);
+        draw_chart(&path, &c, (1000, 700)).map_err(|e| io_err(&path, e))?;
+        let bytes = std::fs::read(&path).map_err(|e| io_err(&path, e))?;
+        let _ = write!(
+            html,
+            "<h2>{}</h2><img alt=\"{file}\" src=\"data:image/png;base64,{}\">",
+            html_escape(&c.title),
+            base64(&bytes)
+        );
+    }
+    html.push_str("</body></html>\n");
+    let path = dir.join("report.html");
+    std::fs::write(&path, html).map_err(|e| io_err(&path, e))
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::base64;
+
+    #[test]
+    fn base64_matches_rfc4648_vectors() {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(i.as_bytes()), o);
+        }
+    }
+}
