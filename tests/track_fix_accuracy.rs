@@ -73,7 +73,10 @@ fn carrier_phase_fix_meets_the_accuracy_goal_at_15_db() {
     }
     let rel = (rel2 / n as f64).sqrt();
     let ratio = (err2 / pred2).sqrt();
-    println!("{n} fixes: horizontal RMS {:.4} % of slant, measured/predicted DRMS {ratio:.3}", 100.0 * rel);
+    println!(
+        "{n} fixes: horizontal RMS {:.4} % of slant, measured/predicted DRMS {ratio:.3}",
+        100.0 * rel
+    );
     assert!(rel <= 0.002, "RMS {:.4} % of slant", 100.0 * rel);
     assert!((0.7..=1.3).contains(&ratio), "measured/predicted {ratio}");
 }

@@ -9,6 +9,8 @@ use std::io::BufReader;
 
 use tracking_buoy::geo::ecef::{ecef_delta_to_ned, geodetic_to_ecef};
 use tracking_buoy::geo::{Ellipsoid, Installation, Locator};
+use tracking_buoy::io::depth::DepthReader;
+use tracking_buoy::io::nmea::EpochConfig;
 use tracking_buoy::io::wav::CaptureReader;
 use tracking_buoy::pipeline::feed::{run_offline, SideFeeds};
 use tracking_buoy::pipeline::{
@@ -72,8 +74,9 @@ fn run(cfg: &TrialConfig, ppm: f64) -> (Vec<PingOutcome>, HashMap<u64, Truth>) {
     let mut p = Pipeline::new(pc).unwrap();
     let mut wav = CaptureReader::open(dir.path().join("trial.wav"), &Waveform::default()).unwrap();
     let g = BufReader::new(File::open(dir.path().join("trial.nmea")).unwrap());
-    let d = BufReader::new(File::open(dir.path().join("trial_depth.csv")).unwrap());
-    let mut feeds = SideFeeds::new(g, d, None);
+    let dpath = dir.path().join("trial_depth.csv");
+    let d = DepthReader::new(&dpath, BufReader::new(File::open(&dpath).unwrap())).unwrap();
+    let mut feeds = SideFeeds::new(g, d, EpochConfig::default());
     let mut out = Vec::new();
     run_offline(
         &mut p,

@@ -12,11 +12,14 @@ use tracking_buoy::acoustics::SoundSpeed;
 use tracking_buoy::geo::ecef::{ecef_delta_to_ned, geodetic_to_ecef};
 use tracking_buoy::geo::{Ellipsoid, GeoFix, Installation, Locator, UtcTime};
 use tracking_buoy::geometry::ArrayGeometry;
+use tracking_buoy::io::depth::DepthReader;
+use tracking_buoy::io::nmea::EpochConfig;
 use tracking_buoy::io::nmea::{write_gga, write_gst, write_psimssb, NmeaWriterConfig, SentenceBuf};
-use tracking_buoy::io::wav::CaptureReader;
+use tracking_buoy::io::wav::{CaptureReader, ReadOptions};
 use tracking_buoy::pipeline::feed::{parse_iso8601, run_offline, SideFeeds};
 use tracking_buoy::pipeline::{
-    EmissionGrid, FixMethod, NoFixReason, PingOutcome, Pipeline, PipelineConfig, SampleClock,
+    EmissionGrid, FixMethod, NoFixReason, PingOutcome, Pipeline, PipelineConfig, PpsEdges, PpsFit,
+    SampleClock,
 };
 use tracking_buoy::sim::plot::{draw_chart, Chart, Legend, Series, Style};
 use tracking_buoy::waveform::Waveform;
@@ -35,9 +38,17 @@ pub struct Args {
     /// The UUV's depth log: CSV with the columns time_utc,depth_m.
     #[arg(long)]
     pub depth: PathBuf,
-    /// UTC of each WAV's first sample (ISO 8601), once per WAV, in order.
+    /// UTC of each WAV's first sample (ISO 8601), once per WAV, in order;
+    /// default: the WAV's bext chunk.
     #[arg(long, num_args = 1..)]
     pub wav_start: Vec<String>,
+    /// File channels (0-based) of hydrophones A,B,C (for 4- or 8-channel recorders).
+    #[arg(long)]
+    pub channels: Option<String>,
+    /// File channel (0-based) carrying the GNSS PPS pulse: the sample
+    /// clock's offset and rate are estimated from it and applied.
+    #[arg(long)]
+    pub pps_channel: Option<u16>,
     /// Emission epoch (ISO 8601); default midnight UTC of the capture's day.
     #[arg(long)]
     pub emission_epoch: Option<String>,
@@ -81,7 +92,7 @@ pub struct Args {
 #[derive(Clone, Debug)]
 struct Job {
     wav: PathBuf,
-    start: UtcTime,
+    start: Option<UtcTime>,
     out: PathBuf,
 }
 
@@ -91,6 +102,7 @@ struct Settings {
     gnss: PathBuf,
     depth: PathBuf,
     epoch: Option<UtcTime>,
+    read: ReadOptions,
     interval_s: f64,
     clock_ppm: f64,
     waveform: Waveform,
@@ -130,17 +142,21 @@ fn settings(a: Args) -> Result<Settings, CliError> {
             wavs.push(w.clone());
         }
     }
-    if a.wav_start.len() != wavs.len() {
+    if !a.wav_start.is_empty() && a.wav_start.len() != wavs.len() {
         return Err(CliError::new(format!(
-            "--wav-start: {} given for {} WAV file(s); give the UTC time of the first sample of each (these WAVs carry no bext start time)",
+            "--wav-start: {} given for {} WAV file(s); give one per WAV, or none to read each WAV's bext start time",
             a.wav_start.len(),
             wavs.len()
         )));
     }
     let several = wavs.len() > 1;
     let mut jobs = Vec::new();
-    for (w, s) in wavs.into_iter().zip(&a.wav_start) {
-        let start = time_arg("--wav-start", s)?;
+    for (i, w) in wavs.into_iter().enumerate() {
+        let start = a
+            .wav_start
+            .get(i)
+            .map(|s| time_arg("--wav-start", s))
+            .transpose()?;
         let out = if several {
             a.out.join(w.file_stem().unwrap_or_default())
         } else {
@@ -210,6 +226,11 @@ fn settings(a: Args) -> Result<Settings, CliError> {
             .as_deref()
             .map(|s| time_arg("--emission-epoch", s))
             .transpose()?,
+        read: ReadOptions {
+            channels: a.channels.as_deref().map(parse_channels).transpose()?,
+            aux_channel: a.pps_channel,
+            ..ReadOptions::default()
+        },
         interval_s: a.interval,
         clock_ppm: a.clock_ppm,
         waveform,
@@ -225,6 +246,41 @@ fn settings(a: Args) -> Result<Settings, CliError> {
         sync_radius_m: a.sync_radius,
         plots: !a.no_plots,
     })
+}
+
+fn parse_channels(s: &str) -> Result<[u16; 3], CliError> {
+    let v: Vec<u16> = s
+        .split(',')
+        .map(|x| x.trim().parse::<u16>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            CliError::new(format!(
+                "--channels `{s}`: need three channel numbers, e.g. 0,1,2"
+            ))
+        })?;
+    <[u16; 3]>::try_from(v).map_err(|_| {
+        CliError::new(format!(
+            "--channels `{s}`: need exactly three channels (A,B,C)"
+        ))
+    })
+}
+
+/// The PPS fit of a capture: a pass over its aux channel.
+fn pps_clock(s: &Settings, job: &Job, approx: SampleClock) -> Result<PpsFit, CliError> {
+    let mut r = CaptureReader::open_with(&job.wav, &s.waveform, &s.read)
+        .map_err(|e| io_err(&job.wav, e))?;
+    // Threshold: half of the pulse's full-scale step (a PPS recorded through
+    // a divider is still far above the channel's noise); capacity one edge
+    // per second of capture plus a margin.
+    let secs = r.info().duration_s().ceil() as usize + 2;
+    let mut edges = PpsEdges::new(0.25, secs);
+    while let Some((_, aux)) = r.next_block_with_aux().map_err(|e| io_err(&job.wav, e))? {
+        if let Some(aux) = aux {
+            edges.push(aux);
+        }
+    }
+    PpsFit::fit(edges.edges(), approx)
+        .map_err(|e| CliError::new(format!("{}: --pps-channel: {e}", job.wav.display())))
 }
 
 /// Parses, validates, tracks every capture (in parallel).
@@ -325,19 +381,53 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> CliError {
 
 fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
     let name = job.wav.display().to_string();
-    let mut wav = CaptureReader::open(&job.wav, &s.waveform).map_err(|e| io_err(&job.wav, e))?;
+    let mut wav = CaptureReader::open_with(&job.wav, &s.waveform, &s.read)
+        .map_err(|e| io_err(&job.wav, e))?;
     let info = *wav.info();
-    let clock = SampleClock {
-        start_unix_s: job.start.unix_s,
+    let start = match (job.start, info.start_utc()) {
+        (Some(t), _) => t,
+        (None, Some(t)) => t,
+        (None, None) => {
+            return Err(CliError::new(format!(
+                "{name}: no start time: the WAV has no bext chunk with one; give --wav-start"
+            )))
+        }
+    };
+    let job = &Job {
+        start: Some(start),
+        ..job.clone()
+    };
+    let mut clock = SampleClock {
+        start_unix_s: start.unix_s,
         nominal_rate_hz: f64::from(info.sample_rate_hz),
         rate_error_ppm: s.clock_ppm,
+    };
+    let mut clock_note = if s.clock_ppm != 0.0 {
+        format!("--clock-ppm {} (by hand)", s.clock_ppm)
+    } else {
+        "nominal sample rate (no PPS channel, --clock-ppm 0)".to_string()
+    };
+    if s.read.aux_channel.is_some() {
+        let fit = pps_clock(s, job, clock)?;
+        clock_note = format!(
+            "PPS channel {}: {} edges, rate error {:+.2} ppm, start offset {:+.6} s, residual RMS {:.1} us",
+            s.read.aux_channel.unwrap_or(0),
+            fit.edges,
+            fit.clock.rate_error_ppm,
+            fit.offset_s,
+            fit.residual_rms_s * 1e6
+        );
+        clock = fit.clock;
+    }
+    let start = UtcTime {
+        unix_s: clock.start_unix_s,
     };
     let grid = match s.epoch {
         Some(e) => EmissionGrid {
             epoch_unix_s: e.unix_s,
             interval_s: s.interval_s,
         },
-        None => EmissionGrid::midnight_of(job.start, s.interval_s),
+        None => EmissionGrid::midnight_of(start, s.interval_s),
     };
     let mut pc = PipelineConfig::new(clock, grid);
     pc.ranging.sound_speed = SoundSpeed::Constant {
@@ -355,20 +445,23 @@ fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
     pc.sync_radius_m = s.sync_radius_m;
     let mut pipeline = Pipeline::new(pc).map_err(|e| CliError::new(format!("{name}: {e}")))?;
     let gnss = File::open(&s.gnss).map_err(|e| io_err(&s.gnss, e))?;
-    let depth = File::open(&s.depth).map_err(|e| io_err(&s.depth, e))?;
-    if depth.metadata().map(|m| m.len()).unwrap_or(0) == 0 {
-        return Err(CliError::new(format!(
-            "{}: the depth log is empty (need a header time_utc,depth_m and rows covering {} to {})",
-            s.depth.display(),
-            iso(job.start),
-            iso(UtcTime { unix_s: job.start.unix_s + info.duration_s() })
-        )));
-    }
-    let p = job.start.parts();
+    let depth = DepthReader::open(&s.depth).map_err(|e| {
+        CliError::new(format!(
+            "{e} (the capture covers {} to {})",
+            iso(start),
+            iso(UtcTime {
+                unix_s: start.unix_s + info.duration_s()
+            })
+        ))
+    })?;
+    let p = start.parts();
     let mut feeds = SideFeeds::new(
         BufReader::new(gnss),
-        BufReader::new(depth),
-        Some((p.year, p.month, p.day)),
+        depth,
+        EpochConfig {
+            fallback_date: Some((p.year, p.month, p.day)),
+            ..EpochConfig::default()
+        },
     );
     std::fs::create_dir_all(&job.out).map_err(|e| io_err(&job.out, e))?;
     let csv_path = job.out.join("track.csv");
@@ -408,7 +501,7 @@ fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
             _ => None,
         };
         rows.push(PingRow {
-            t_s: o.emission.unix_s - job.start.unix_s,
+            t_s: o.emission.unix_s - start.unix_s,
             ranges: o.record.ranges_m(),
             snr: o.record.channels.map(|c| c.map(|a| f64::from(a.snr_db))),
             buoy: o
@@ -442,9 +535,9 @@ fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
     csv.flush().map_err(|e| io_err(&csv_path, e))?;
     nmea.flush().map_err(|e| io_err(&nmea_path, e))?;
     let c = pipeline.counters();
-    let cap0 = job.start;
+    let cap0 = start;
     let cap1 = UtcTime {
-        unix_s: job.start.unix_s + info.duration_s() / (1.0 + s.clock_ppm * 1e-6),
+        unix_s: start.unix_s + info.duration_s() / (1.0 + clock.rate_error_ppm * 1e-6),
     };
     let fixes = rows
         .iter()
@@ -501,12 +594,21 @@ fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
         plots_and_report(
             &job.out,
             &rows,
-            s,
             &name,
-            &summary_text(&name, &rows, &c, s, cap0, cap1, fixes),
+            &summary_text(&name, &rows, &c, s, cap0, cap1, fixes, &clock_note),
+            clock.rate_error_ppm,
         )?;
     }
-    Ok(summary_text(&name, &rows, &c, s, cap0, cap1, fixes))
+    Ok(summary_text(
+        &name,
+        &rows,
+        &c,
+        s,
+        cap0,
+        cap1,
+        fixes,
+        &clock_note,
+    ))
 }
 
 fn percentile(v: &mut [f64], p: f64) -> f64 {
@@ -517,6 +619,7 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
     v[(((v.len() - 1) as f64) * p).round() as usize]
 }
 
+#[allow(clippy::too_many_arguments)]
 fn summary_text(
     name: &str,
     rows: &[PingRow],
@@ -525,6 +628,7 @@ fn summary_text(
     cap0: UtcTime,
     cap1: UtcTime,
     fixes: usize,
+    clock: &str,
 ) -> String {
     let n3 = rows.iter().filter(|r| r.fix3d.is_some()).count();
     let np = rows.iter().filter(|r| r.paper.is_some()).count();
@@ -552,11 +656,6 @@ fn summary_text(
     let med = percentile(&mut acc, 0.5);
     let p95 = percentile(&mut acc, 0.95);
     let partial = (fixes as f64) < 0.5 * rows.len() as f64;
-    let clock = if s.clock_ppm != 0.0 {
-        format!("--clock-ppm {} (by hand)", s.clock_ppm)
-    } else {
-        "nominal sample rate (no PPS channel, --clock-ppm 0)".to_string()
-    };
     format!(
         "{name}: {} to {}{}\n  pings {}, detected {}, fixes fix3d {n3}, paper {np}, gaps (> 1 s without a fix) {gaps}\n  fix3d error estimate (1 sigma horizontal): median {med:.3} m, p95 {p95:.3} m\n  clock: {clock}\n",
         iso(cap0),
@@ -662,9 +761,9 @@ fn base64(data: &[u8]) -> String {
 fn plots_and_report(
     dir: &Path,
     rows: &[PingRow],
-    s: &Settings,
     name: &str,
     summary: &str,
+    ppm: f64,
 ) -> Result<(), CliError> {
     // Local metres about the first buoy position.
     let Some(origin) = rows.iter().find_map(|r| r.buoy) else {
@@ -792,11 +891,11 @@ fn plots_and_report(
                 "time since capture start (s)",
                 "correction (ms)",
                 vec![series(
-                    &format!("{} ppm", s.clock_ppm),
+                    &format!("{ppm:+.2} ppm"),
                     3,
                     Style::Line,
                     rows.iter()
-                        .map(|r| (t(r), -r.t_s * s.clock_ppm * 1e-6 * 1e3))
+                        .map(|r| (t(r), -r.t_s * ppm * 1e-6 * 1e3))
                         .collect(),
                 )],
                 false,
