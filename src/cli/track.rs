@@ -293,7 +293,9 @@ pub fn run(args: Args) -> CliResult {
         match r {
             Ok(summary) => print!("{summary}"),
             Err(e) => {
-                eprintln!("tracking-buoy: error: {e}");
+                if s.jobs.len() > 1 {
+                    eprintln!("tracking-buoy: error: {e}");
+                }
                 failed = Some(e);
             }
         }
@@ -656,8 +658,24 @@ fn summary_text(
     let med = percentile(&mut acc, 0.5);
     let p95 = percentile(&mut acc, 0.95);
     let partial = (fixes as f64) < 0.5 * rows.len() as f64;
+    let mut reasons: Vec<(&str, usize)> = Vec::new();
+    for r in rows.iter().filter_map(|r| r.reason) {
+        match reasons.iter_mut().find(|(c, _)| *c == r.code()) {
+            Some(x) => x.1 += 1,
+            None => reasons.push((r.code(), 1)),
+        }
+    }
+    let reasons = if reasons.is_empty() {
+        "none".to_string()
+    } else {
+        reasons
+            .iter()
+            .map(|(c, n)| format!("{c} {n}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     format!(
-        "{name}: {} to {}{}\n  pings {}, detected {}, fixes fix3d {n3}, paper {np}, gaps (> 1 s without a fix) {gaps}\n  fix3d error estimate (1 sigma horizontal): median {med:.3} m, p95 {p95:.3} m\n  clock: {clock}\n",
+        "{name}: {} to {}{}\n  pings {}, detected {}, fixes fix3d {n3}, paper {np}, gaps (> 1 s without a fix) {gaps}\n  fix3d error estimate (1 sigma horizontal): median {med:.3} m, p95 {p95:.3} m\n  pings without a fix by either method: {reasons}\n  clock: {clock}\n",
         iso(cap0),
         iso(cap1),
         if partial { " [PARTIAL: fewer than half of the pings fixed]" } else { "" },
