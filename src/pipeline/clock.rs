@@ -72,7 +72,7 @@ impl EmissionGrid {
     /// by more than the grid can index, or not finite).
     pub fn first_at_or_after(&self, t: UtcTime) -> Option<u64> {
         let k = ((t.unix_s - self.epoch_unix_s) / self.interval_s - 1e-9).ceil();
-        (k.is_finite() && k >= 0.0 && k < 9e15).then_some(k as u64)
+        (0.0..9e15).contains(&k).then_some(k as u64)
     }
 }
 

@@ -29,7 +29,7 @@ impl EpochSplitter {
     pub fn split(&mut self, e: &BuoyEpoch, out: &mut impl FnMut(GnssEpoch)) {
         if let Some(p) = e.position {
             let t = p.time.unix_s;
-            if self.last_position_s.is_none_or(|l| t > l) {
+            if !self.last_position_s.is_some_and(|l| t <= l) {
                 self.last_position_s = Some(t);
                 let h = p.ellipsoidal_height_m().or(p.alt_msl_m).unwrap_or(0.0);
                 let sigma = p.sigma.and_then(|s| match (s.lat_m, s.lon_m) {
@@ -50,7 +50,7 @@ impl EpochSplitter {
         }
         if let Some(hd) = e.heading {
             let t = hd.time.unix_s;
-            if self.last_heading_s.is_none_or(|l| t > l) {
+            if !self.last_heading_s.is_some_and(|l| t <= l) {
                 self.last_heading_s = Some(t);
                 out(GnssEpoch {
                     time: hd.time,

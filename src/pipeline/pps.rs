@@ -178,7 +178,7 @@ mod tests {
         let fs = 48_000.0;
         let ppm = -87.0;
         let actual = fs * (1.0 + ppm * 1e-6);
-        let start = 1_700_000_000.3721; // UTC of sample 0
+        let start = 1_700_000_000.372_1; // UTC of sample 0
         let seconds = 20;
         let n = (seconds as f64 * actual) as usize;
         let mut x = vec![0f32; n];
