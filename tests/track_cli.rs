@@ -8,7 +8,7 @@ use std::process::Command;
 use tracking_buoy::geo::ecef::{ecef_delta_to_ned, geodetic_to_ecef};
 use tracking_buoy::geo::Ellipsoid;
 
-const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/trial_short");
+const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/trial/trial_short");
 const START: &str = "2026-03-14T02:10:00.013Z";
 
 fn run(args: &[&str]) -> (i32, String, String) {
@@ -212,6 +212,6 @@ fn the_fixture_is_what_the_trial_command_writes() {
     for ext in [".wav", ".nmea", "_depth.csv", ".truth.csv"] {
         let a = std::fs::read(dir.path().join(format!("trial_short{ext}"))).unwrap();
         let b = std::fs::read(format!("{FIX}{ext}")).unwrap();
-        assert!(a == b, "fixtures/trial_short{ext} differs from `tracking-buoy trial`: regenerate it (fixtures/README.md)");
+        assert!(a == b, "fixtures/trial/trial_short{ext} differs from `tracking-buoy trial`: regenerate it (fixtures/README.md)");
     }
 }
