@@ -28,10 +28,12 @@ proptest! {
         depth_m in any_f64(0.5, 40.0),
         pulse_ms in any_f64(0.1, 5.0),
         ramp_us in any_f64(0.0, 300.0),
+        q in any_f64(0.5, 60.0),
         block in 1usize..3000,
     ) {
         let scenario = Scenario::ALL[which];
-        let params = ScenarioParams { seed, snr_db, range_m, depth_m, pulse_ms, ramp_us };
+        let envelope = q.map(|q| tracking_buoy::waveform::Envelope::Resonator { q });
+        let params = ScenarioParams { seed, snr_db, range_m, depth_m, pulse_ms, ramp_us, envelope };
         let Ok(cfg) = scenario.config(&params) else {
             // The error names a field and formats without panicking.
             let e = scenario.config(&params).unwrap_err().to_string();

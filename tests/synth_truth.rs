@@ -10,6 +10,7 @@ use tracking_buoy::synth::{
     BuoyPose, BuoyTrack, CaptureSynth, LinearTrack, PingPlan, PingTruth, Scenario, ScenarioParams,
     SignalLevel, SynthConfig,
 };
+use tracking_buoy::waveform::Envelope;
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
@@ -148,8 +149,16 @@ fn fit_tone(x: &[f32], ns: std::ops::Range<usize>, fs: f64, f0: f64) -> (f64, f6
 fn fractional_delays_are_exact_in_the_rendered_samples() {
     // A tone x = A·sin(ω(t − τ) + φ) = a·sin ωt + b·cos ωt with
     // atan2(b, a) = φ − ωτ: fitting the samples recovers τ to a fraction of
-    // a nanosecond, far below one 25 µs sample.
-    let mut cfg = quiet(Scenario::White.config(&ScenarioParams::default()).unwrap());
+    // a nanosecond, far below one 25 µs sample. (The rectangle: a shaped
+    // envelope is rendered by the same `value_at`, tested in `waveform`.)
+    let mut cfg = quiet(
+        Scenario::White
+            .config(&ScenarioParams {
+                envelope: Some(Envelope::Rectangular),
+                ..ScenarioParams::default()
+            })
+            .unwrap(),
+    );
     cfg.beacon = LinearTrack {
         start_ned_m: [70.3, 41.7, 9.1],
         velocity_ned_m_per_s: [0.0; 3],
@@ -208,6 +217,7 @@ fn the_stated_snr_is_the_measured_snr() {
             .config(&ScenarioParams {
                 snr_db: Some(snr_db),
                 seed: 5,
+                envelope: Some(Envelope::Rectangular),
                 ..ScenarioParams::default()
             })
             .unwrap();

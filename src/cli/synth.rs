@@ -4,6 +4,7 @@ use super::{CliError, CliResult};
 use std::path::PathBuf;
 use tracking_buoy::io::wav::write::{write_capture, SampleFormat};
 use tracking_buoy::synth::{Scenario, ScenarioParams};
+use tracking_buoy::waveform::Envelope;
 
 /// Arguments of `synth`.
 #[derive(clap::Args, Debug)]
@@ -30,9 +31,15 @@ pub struct Args {
     /// Pulse length, ms.
     #[arg(long, allow_negative_numbers = true)]
     pulse_ms: Option<f64>,
-    /// Raised-cosine edge ramps of the pulse, µs (default: rectangular).
-    #[arg(long, allow_negative_numbers = true)]
+    /// Raised-cosine edge ramps of the pulse, µs (the same as
+    /// `--envelope cosine:MS` in µs).
+    #[arg(long, allow_negative_numbers = true, conflicts_with = "envelope")]
     ramp_us: Option<f64>,
+    /// Pulse envelope: rect, cosine:MS (raised-cosine edges of MS ms) or
+    /// resonator:Q (the tone through a band-pass transducer of quality Q).
+    /// Default: resonator:8.
+    #[arg(long)]
+    envelope: Option<String>,
     /// Sample encoding: i16 or f32 (default: i16 for `clipped`, else f32).
     #[arg(long)]
     format: Option<String>,
@@ -68,6 +75,12 @@ pub fn run(args: Args) -> CliResult {
             )))
         }
     };
+    let envelope = args
+        .envelope
+        .as_deref()
+        .map(Envelope::parse)
+        .transpose()
+        .map_err(|e| CliError::new(format!("--envelope: {e}")))?;
     let params = ScenarioParams {
         seed: args.seed,
         snr_db: args.snr_db,
@@ -75,6 +88,7 @@ pub fn run(args: Args) -> CliResult {
         depth_m: args.depth,
         pulse_ms: args.pulse_ms,
         ramp_us: args.ramp_us,
+        envelope,
     };
     let config = scenario.config(&params).map_err(|e| {
         let msg = e.to_string();
@@ -83,7 +97,15 @@ pub fn run(args: Args) -> CliResult {
             ("range_m", "--range-m"),
             ("depth_m", "--depth"),
             ("level.snr_db", "--snr-db"),
-            ("ramp", "--ramp-us"),
+            (
+                "ramp",
+                if args.ramp_us.is_some() {
+                    "--ramp-us"
+                } else {
+                    "--envelope"
+                },
+            ),
+            ("quality", "--envelope"),
             ("pulse", "--pulse-ms"),
         ]
         .iter()
@@ -116,10 +138,11 @@ pub fn run(args: Args) -> CliResult {
         CliError::new(e.to_string())
     })?;
     eprintln!(
-        "wrote {}: scenario {}, seed {}, {} frames x 3 channels at {} Hz ({}), {} pings ({} emitted), {} clipped samples{}",
+        "wrote {}: scenario {}, seed {}, envelope {}, {} frames x 3 channels at {} Hz ({}), {} pings ({} emitted), {} clipped samples{}",
         args.output.display(),
         scenario.name(),
         args.seed,
+        config.waveform.envelope,
         summary.frames,
         config.sample_rate_hz,
         format.as_str(),

@@ -46,7 +46,7 @@ pub(crate) enum Coarse {
 
 impl Coarse {
     pub fn new(wf: &Waveform, fs: f64, choice: DetectorChoice) -> Coarse {
-        let n = (wf.duration_s * fs).ceil().max(1.0) as usize;
+        let n = (wf.support_s() * fs).ceil().max(1.0) as usize;
         let quad = choice == DetectorChoice::Auto
             && matches!(wf.modulation, Modulation::Tone)
             && (fs - 4.0 * wf.carrier_hz).abs() <= 1e-9 * fs;

@@ -263,7 +263,7 @@ impl RangingConfig {
                 interval_s: self.interval_s,
             });
         }
-        let samples = (wl * fs).ceil() + (self.waveform.duration_s * fs).ceil() * 4.0;
+        let samples = (wl * fs).ceil() + (self.waveform.support_s() * fs).ceil() * 4.0;
         if samples > MAX_WINDOW_SAMPLES as f64 {
             return Err(RangingError::WindowTooLong {
                 samples: samples as u64,

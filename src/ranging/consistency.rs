@@ -139,9 +139,9 @@ pub(crate) fn enforce(
 /// 20 dB, 12 cm at 3 dB.
 pub(crate) fn slack_m(config: &RangingConfig, snr_db: f32) -> f64 {
     let wf = &config.waveform;
-    let energy = wf.duration_s * config.sample_rate_hz * wf.energy_fraction();
+    let energy = wf.support_s() * config.sample_rate_hz * wf.energy_fraction();
     let snr = 10f64.powf(snr_db.clamp(-20.0, 60.0) as f64 / 10.0);
-    config.sound_speed.m_per_s() * wf.duration_s / (2.0 * snr * energy.max(1.0)).sqrt()
+    config.sound_speed.m_per_s() * wf.support_s() / (2.0 * snr * energy.max(1.0)).sqrt()
 }
 
 /// The band of arrival times, s, consistent with every arrival of the

@@ -38,7 +38,7 @@ fn averaged(waveform: &Waveform, sample_rate_hz: f64, snr_db: f64) -> (f64, f64)
     let fs = sample_rate_hz;
     let amp = 1.0;
     let sigma2 = amp * amp / 2.0 / 10f64.powf(snr_db / 10.0);
-    let n = (waveform.duration_s * fs).ceil() as i64 + 4;
+    let n = (waveform.support_s() * fs).ceil() as i64 + 4;
     let h = 1e-4; // samples, for the central difference
     let mut var_sum = 0.0;
     let mut info_sum = 0.0;
@@ -141,7 +141,7 @@ pub fn clipped_arrival_time_std_at_samples(
 ) -> f64 {
     let fs = sample_rate_hz;
     let tau = 2.0 + offset_samples;
-    let n = (waveform.duration_s * fs).ceil() as i64 + 6;
+    let n = (waveform.support_s() * fs).ceil() as i64 + 6;
     let h = 1e-4; // samples, for the central difference
     let sigma2 = noise_rms_fs * noise_rms_fs;
     let mut j = [[0.0f64; 3]; 3];
@@ -241,7 +241,7 @@ pub fn two_path_arrival_time_std_at_samples(
     let fs = sample_rate_hz;
     let tau1 = 2.0 + offset_samples;
     let tau2 = tau1 + echo_delay_samples;
-    let n = ((waveform.duration_s * fs).ceil() + echo_delay_samples.max(0.0)).ceil() as i64 + 6;
+    let n = ((waveform.support_s() * fs).ceil() + echo_delay_samples.max(0.0)).ceil() as i64 + 6;
     let h = 1e-4; // samples, for the central differences
     let mut j = [[0.0f64; MAX_BASIS]; MAX_BASIS];
     for i in 0..n {

@@ -668,7 +668,7 @@ impl Decider {
         let mut earliest_s = match prev_arrival_s {
             Some(p) => w
                 .start_s
-                .max(p + self.model.wf.duration_s + self.echo_guard_s),
+                .max(p + self.model.wf.support_s() + self.echo_guard_s),
             None => w.start_s,
         };
         let mut end_s = w.end_s;

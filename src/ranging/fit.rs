@@ -26,7 +26,7 @@
 // Small dense linear algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
-use crate::waveform::{Envelope, Modulation, Waveform};
+use crate::waveform::{Modulation, Waveform};
 use core::cell::OnceCell;
 use core::f64::consts::PI;
 
@@ -75,8 +75,8 @@ impl PulseModel {
             fs,
             omega: 2.0 * PI * wf.carrier_hz / fs,
             tone: matches!(wf.modulation, Modulation::Tone),
-            rect: matches!(wf.envelope, Envelope::Rectangular),
-            len_samples: wf.duration_s * fs,
+            rect: wf.envelope.is_rectangular(),
+            len_samples: wf.support_s() * fs,
         }
     }
 

@@ -38,7 +38,7 @@ pub use propagation::{
     PropagationError,
 };
 pub use render::{add_path, add_paths, Path};
-pub use scenario::{Scenario, ScenarioParams};
+pub use scenario::{Scenario, ScenarioParams, DEFAULT_ENVELOPE};
 
 /// Test helper: drives `add` over `n` samples in blocks of at most `block`
 /// (zeroed A, B, C buffers and the block's first sample index) and collects

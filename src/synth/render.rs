@@ -59,7 +59,7 @@ impl Path {
 
     /// Time the copy ends at the hydrophone, s.
     pub fn end_s(&self, waveform: &Waveform) -> f64 {
-        self.arrival_s + waveform.duration_s / self.time_scale
+        self.arrival_s + waveform.support_s() / self.time_scale
     }
 
     /// Whether every field is finite and the time scale positive (a path

@@ -7,12 +7,17 @@
 //! variance per sample, σ = 0.01 full scale), exactly, on every channel of
 //! every ping — except `moving`, which uses 1/r spreading referred to its
 //! starting range.
+//!
+//! The pulse's envelope defaults to [`DEFAULT_ENVELOPE`], a resonant
+//! transducer (a real one never emits a rectangle); `ScenarioParams::envelope`
+//! (`synth --envelope`) picks any member of the family, the rectangle
+//! included.
 
 use super::clicks::ShrimpConfig;
 use super::config::{Bottom, Dropouts, Multipath, SignalLevel, SynthConfig, SynthError};
 use super::noise::ShipNoiseConfig;
 use super::propagation::LinearTrack;
-use crate::waveform::Waveform;
+use crate::waveform::{Envelope, Waveform};
 
 /// A named preset.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -63,9 +68,19 @@ pub struct ScenarioParams {
     /// Raised-cosine edge ramps of the pulse, µs (`None`: rectangular, the
     /// project's default waveform). With a rectangular envelope and an
     /// unknown carrier phase the sub-sample start is not identifiable from
-    /// the samples (see `docs/synth.md`); ramps make it so.
+    /// the samples (see `docs/synth.md`); ramps make it so. Overrides
+    /// `envelope` when both are given.
     pub ramp_us: Option<f64>,
+    /// The pulse's envelope (`None`: [`DEFAULT_ENVELOPE`]).
+    pub envelope: Option<Envelope>,
 }
+
+/// The presets' envelope unless told otherwise: the tone through a
+/// band-pass transducer of quality 8 (envelope time constant
+/// `τ = Q/(π f0)` = 0.255 ms at 10 kHz, rising as `1 − e^(−t/τ)` and
+/// ringing for `6τ` after the drive stops), in the middle of the Q 3–15
+/// of real tonpilz and ring transducers.
+pub const DEFAULT_ENVELOPE: Envelope = Envelope::Resonator { q: 8.0 };
 
 /// Peak of the clipped preset's direct path, × full scale.
 pub const CLIPPED_PEAK_FS: f64 = 2.0;
@@ -149,6 +164,7 @@ impl Scenario {
                 ..cfg.waveform
             };
         }
+        cfg.waveform.envelope = params.envelope.unwrap_or(DEFAULT_ENVELOPE);
         if let Some(us) = params.ramp_us {
             cfg.waveform = cfg.waveform.with_ramps(us * 1e-6);
         }
@@ -278,5 +294,28 @@ mod tests {
         };
         let w = Scenario::White.config(&p).unwrap().waveform;
         assert_eq!(w, Waveform::tone(10_000.0, 2e-3).with_ramps(100.0 * 1e-6));
+        let p = ScenarioParams {
+            envelope: Some(Envelope::Resonator { q: 60.0 }),
+            ..ScenarioParams::default()
+        };
+        let e = Scenario::White.config(&p).unwrap_err();
+        assert!(e.to_string().contains("quality"), "{e}");
+    }
+
+    #[test]
+    fn the_default_envelope_is_the_transducer_and_rect_stays_an_option() {
+        let w = Scenario::White
+            .config(&ScenarioParams::default())
+            .unwrap()
+            .waveform;
+        assert_eq!(w.envelope, DEFAULT_ENVELOPE);
+        let p = ScenarioParams {
+            envelope: Some(Envelope::Rectangular),
+            ..ScenarioParams::default()
+        };
+        assert_eq!(
+            Scenario::Harbour.config(&p).unwrap().waveform,
+            Waveform::default()
+        );
     }
 }
