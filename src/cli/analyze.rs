@@ -20,8 +20,10 @@ use tracking_buoy::preprocess::check::DEFAULT_TOLERANCE_M;
 use tracking_buoy::preprocess::{
     AlphaBeta, BlockMean, CheckedTriple, SlidingMean, Smoother, TripleCheck,
 };
+use tracking_buoy::ranging::shape::{PulseShape, AUTO_INITIAL_ENVELOPE};
+
 use tracking_buoy::ranging::{PingRecord, RangingConfig, RangingCore};
-use tracking_buoy::waveform::Waveform;
+use tracking_buoy::waveform::{Envelope, Waveform};
 
 use super::{CliError, CliResult};
 
@@ -52,6 +54,11 @@ pub struct Args {
     /// Pulse length, ms.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub pulse_ms: f64,
+    /// Received pulse envelope: rect, cosine:MS (raised-cosine edges of MS
+    /// ms), resonator:Q (band-pass transducer of quality Q), or auto: learnt
+    /// from the capture's own pings on a first pass (see docs/ranging.md).
+    #[arg(long, default_value = "auto")]
+    pub envelope: String,
     /// Pulse carrier frequency, Hz.
     #[arg(long, default_value_t = 10_000.0, allow_negative_numbers = true)]
     pub carrier_hz: f64,
@@ -116,6 +123,8 @@ pub struct Settings {
     two_threads: bool,
     smooth: Smooth,
     smooth_n: usize,
+    /// `--envelope auto`: learn the envelope on a first pass.
+    auto_envelope: bool,
 }
 
 fn finite(name: &str, v: f64, unit: &str) -> Result<f64, CliError> {
@@ -155,10 +164,18 @@ impl Settings {
             )));
         }
         let carrier_hz = finite("--carrier-hz", a.carrier_hz, "Hz")?;
-        let waveform = Waveform::tone(carrier_hz, pulse_ms * 1e-3);
+        let mut waveform = Waveform::tone(carrier_hz, pulse_ms * 1e-3);
         waveform
             .validate()
             .map_err(|e| CliError::new(format!("--carrier-hz/--pulse-ms: {e}")))?;
+        let auto_envelope = a.envelope.trim() == "auto";
+        if !auto_envelope {
+            waveform.envelope = Envelope::parse(&a.envelope)
+                .map_err(|e| CliError::new(format!("--envelope: {e}, or auto")))?;
+            waveform
+                .validate()
+                .map_err(|e| CliError::new(format!("--envelope {}: {e}", a.envelope)))?;
+        }
         if a.smooth_n == 0 {
             return Err(CliError::new(
                 "--smooth-n 0: the window must hold at least 1 triple",
@@ -212,6 +229,7 @@ impl Settings {
             two_threads,
             smooth: a.smooth,
             smooth_n: a.smooth_n,
+            auto_envelope,
         })
     }
 }
@@ -229,6 +247,8 @@ struct RowWriter<W: Write> {
     rows: u64,
     valid: u64,
     smoothed_columns: bool,
+    /// The envelope the pings were decided with (`Envelope`'s text form).
+    envelope: String,
 }
 
 fn opt(v: Option<f64>, decimals: usize) -> String {
@@ -295,6 +315,7 @@ impl<W: Write> RowWriter<W> {
                     }),
                 };
                 let mut v = serde_json::json!({
+                    "envelope": self.envelope,
                     "ping": r.ping,
                     "emission_s": r.emission_s,
                     "rho_m": r.ranges_m(),
@@ -338,10 +359,17 @@ fn analyze(s: &Settings) -> CliResult {
     let mut reader =
         CaptureReader::open(&s.capture, &s.ranging.waveform).map_err(|e| in_err(&e))?;
     let info = *reader.info();
-    let config = RangingConfig {
+    let mut config = RangingConfig {
         sample_rate_hz: f64::from(info.sample_rate_hz),
         ..s.ranging
     };
+    if s.auto_envelope {
+        // A first pass learns the envelope (ranging::shape), then every
+        // ping is decided with it.
+        let envelope = learn_envelope(&s.capture, config).map_err(|e| in_err(&e))?;
+        config.waveform.envelope = envelope;
+    }
+    let envelope_text = config.waveform.envelope.to_string();
     let mut core = RangingCore::new(config).map_err(|e| in_err(&e))?;
 
     // 2. The output, in a temporary file until everything succeeded.
@@ -378,6 +406,7 @@ fn analyze(s: &Settings) -> CliResult {
         rows: 0,
         valid: 0,
         smoothed_columns: s.smooth != Smooth::None,
+        envelope: envelope_text,
     };
     let mut smoother: Option<Box<dyn Smoother>> = match s.smooth {
         Smooth::None => None,
@@ -517,6 +546,47 @@ fn analyze(s: &Settings) -> CliResult {
         );
     }
     Ok(())
+}
+
+/// The first pass of `--envelope auto`: the capture through a core with
+/// [`PulseShape::Auto`] until its estimate is complete (or to the end, then
+/// with what it has). Prints what it found on stderr.
+fn learn_envelope(path: &Path, config: RangingConfig) -> Result<Envelope, String> {
+    let mut reader = CaptureReader::open(path, &config.waveform).map_err(|e| e.to_string())?;
+    let mut core = RangingCore::new(RangingConfig {
+        pulse_shape: PulseShape::Auto,
+        ..config
+    })
+    .map_err(|e| e.to_string())?;
+    let mut pings = 0u64;
+    while core.shape().is_none() {
+        let Some(block) = reader.next_block().map_err(|e| e.to_string())? else {
+            break;
+        };
+        let mut count = |_: &PingRecord| pings += 1;
+        match block {
+            Block::I16(v) => core.push_interleaved_i16(v, &mut count),
+            Block::F32(v) => core.push_interleaved_f32(v, &mut count),
+        }
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(match core.shape_so_far() {
+        Some(e) => {
+            eprintln!(
+                "tracking-buoy: pulse envelope {} learnt from {} detections in the first {} pings (residual {:.3}x the {} template's); every ping decided with it",
+                e.envelope, e.detections, pings, e.residual_ratio, AUTO_INITIAL_ENVELOPE
+            );
+            e.envelope
+        }
+        None => {
+            // No single-path detection to learn from (every ping needed the
+            // echo model, or none was detected): the paper's rectangle.
+            eprintln!(
+                "tracking-buoy: pulse envelope: no single-path detection to learn it from in {pings} pings; every ping decided with the rect template"
+            );
+            Envelope::Rectangular
+        }
+    })
 }
 
 /// Where the rows go until the run succeeded.

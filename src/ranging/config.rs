@@ -2,6 +2,7 @@
 //! window, the pulse and the detection settings.
 
 use super::error::RangingError;
+use super::shape::PulseShape;
 use crate::acoustics::SoundSpeed;
 use crate::waveform::Waveform;
 
@@ -213,6 +214,10 @@ pub struct RangingConfig {
     pub sound_speed: SoundSpeed,
     /// The beacon's pulse (default 10 kHz, 1 ms, rectangular).
     pub waveform: Waveform,
+    /// Whether `waveform.envelope` is the received envelope
+    /// ([`PulseShape::Given`], the default) or the core learns it from the
+    /// capture ([`PulseShape::Auto`], `ranging::shape`).
+    pub pulse_shape: PulseShape,
     /// Detection settings.
     pub detection: DetectionConfig,
 }
@@ -227,6 +232,7 @@ impl Default for RangingConfig {
             window_len_s: 0.2,
             sound_speed: SoundSpeed::default(),
             waveform: Waveform::default(),
+            pulse_shape: PulseShape::Given,
             detection: DetectionConfig::default(),
         }
     }

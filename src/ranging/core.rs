@@ -16,6 +16,7 @@ use super::decide::{Decider, View, Window};
 use super::error::RangingError;
 use super::joint::{decide_ping, Memory};
 use super::record::{PingRecord, CHANNELS};
+use super::shape::{PulseShape, ShapeEstimate, ShapeEstimator};
 
 /// Frames ingested per inner step.
 const BLOCK: usize = 2048;
@@ -87,6 +88,23 @@ pub struct RangingCore {
     carry_len: usize,
     max_chunk: usize,
     memory: Memory,
+    /// The envelope estimator ([`PulseShape::Auto`]).
+    shape: Option<ShapeEstimator>,
+    /// The waveform the core starts from (the config's, or the initial
+    /// template of [`PulseShape::Auto`]).
+    initial_waveform: crate::waveform::Waveform,
+    /// Scratch of [`Decider::set_waveform`].
+    unit: Vec<f32>,
+    /// The shape check's allowance while the initial template is in use
+    /// (`ShapeEstimator::learning_tolerance`).
+    learning_tolerance: f64,
+}
+
+/// `config` with the shape check's allowance raised to `tolerance`.
+fn learning(config: &RangingConfig, tolerance: f64) -> RangingConfig {
+    let mut c = *config;
+    c.detection.shape_tolerance = c.detection.shape_tolerance.max(tolerance as f32);
+    c
 }
 
 pub(crate) fn window_for(config: &RangingConfig, ping: u64) -> Window {
@@ -125,12 +143,37 @@ impl RangingCore {
     /// Validates `config` and allocates every buffer the stream will need.
     pub fn new(config: RangingConfig) -> Result<RangingCore, RangingError> {
         config.validate()?;
+        let mut config = config;
+        let shape = (config.pulse_shape == PulseShape::Auto).then(|| {
+            ShapeEstimator::new(
+                &config.waveform,
+                config.sample_rate_hz,
+                config.detection.clip_level,
+            )
+        });
+        if let Some(est) = &shape {
+            config.waveform = est.initial();
+        }
         let coarse = Coarse::new(
             &config.waveform,
             config.sample_rate_hz,
             config.detection.detector,
         );
-        let decider = Decider::new(&config, &coarse);
+        // With an estimator, buffers and margins are sized for the longest
+        // shape it may choose, then the decider starts from the template.
+        let sizing = match &shape {
+            Some(est) => RangingConfig {
+                waveform: est.longest(),
+                ..config
+            },
+            None => config,
+        };
+        let mut decider = Decider::new(&sizing, &coarse);
+        let mut unit = Vec::with_capacity(coarse.span() + 8);
+        let learning_tolerance = shape.as_ref().map_or(0.0, |e| e.learning_tolerance());
+        if shape.is_some() {
+            decider.set_waveform(&learning(&config, learning_tolerance), &coarse, &mut unit);
+        }
         let combiner = Combiner::new(&config, &decider);
         let step = coarse.step() as i64;
         let span = coarse.span() as i64;
@@ -168,14 +211,35 @@ impl RangingCore {
             carry_len: 0,
             max_chunk,
             memory: Memory::default(),
+            shape,
+            initial_waveform: config.waveform,
+            unit,
+            learning_tolerance,
         };
         core.reset();
         Ok(core)
     }
 
-    /// The configuration the core was built with.
+    /// The configuration the core runs with: the one it was built with,
+    /// except that with [`PulseShape::Auto`] `waveform` is the shape in use
+    /// (the initial template, then the estimate).
     pub fn config(&self) -> &RangingConfig {
         &self.config
+    }
+
+    /// What [`PulseShape::Auto`] has found so far (`None` before the
+    /// estimate is complete, and with [`PulseShape::Given`]).
+    pub fn shape(&self) -> Option<ShapeEstimate> {
+        self.shape.as_ref().and_then(ShapeEstimator::result)
+    }
+
+    /// [`RangingCore::shape`], or else the estimate from the detections
+    /// seen so far (for a caller that reached the end of a capture before
+    /// the estimate had its information).
+    pub fn shape_so_far(&self) -> Option<ShapeEstimate> {
+        self.shape
+            .as_ref()
+            .and_then(|e| e.estimate_now(self.window.ping))
     }
 
     /// Complete frames (one sample of each channel) pushed so far.
@@ -197,6 +261,15 @@ impl RangingCore {
         self.window = window_for(&self.config, self.first_ping);
         self.carry_len = 0;
         self.memory = Memory::default();
+        if let Some(est) = &mut self.shape {
+            est.reset();
+            self.config.waveform = self.initial_waveform;
+            self.decider.set_waveform(
+                &learning(&self.config, self.learning_tolerance),
+                &self.coarse,
+                &mut self.unit,
+            );
+        }
     }
 
     /// Planar f32 (full scale ±1.0). The slices must have equal lengths.
@@ -384,6 +457,14 @@ impl RangingCore {
             &self.config,
         );
         sink(&rec);
+        if let Some(est) = &mut self.shape {
+            let raws = [0, 1, 2].map(|ch| (&self.chans[ch].raw[..], self.chans[ch].raw_base));
+            if let Some(wf) = est.observe(&rec, raws) {
+                self.config.waveform = wf;
+                self.decider
+                    .set_waveform(&self.config, &self.coarse, &mut self.unit);
+            }
+        }
         self.window = window_for(&self.config, w.ping + 1);
     }
 }

@@ -314,6 +314,38 @@ impl Decider {
         }
     }
 
+    /// Switches the pulse model to `config.waveform` (a learned envelope,
+    /// `ranging::shape`) without allocating: the fit template, the pulse
+    /// length and what is derived from it, the coarse response of a unit
+    /// pulse (`unit` is scratch of at least `coarse.span() + 8`), and the
+    /// shape check's mismatch allowance. The buffers and margins stay those
+    /// of the waveform the decider was built for, which must have the
+    /// longest support; a longer one is ignored.
+    pub fn set_waveform(&mut self, config: &RangingConfig, coarse: &Coarse, unit: &mut Vec<f32>) {
+        let fs = config.sample_rate_hz;
+        let d = &config.detection;
+        let model = PulseModel::new(config.waveform, fs);
+        let ds = model.len_samples.ceil().max(1.0) as i64;
+        if ds as usize > self.hu.capacity() || coarse.span() + 8 > unit.capacity() {
+            return;
+        }
+        self.lead_len = ((d.leading_fit_s * fs).round() as i64).clamp(2, ds);
+        self.max_delta = ((d.max_echo_delay_fraction * model.len_samples).floor() as i64).max(2);
+        let wf = config.waveform;
+        self.hu.clear();
+        self.hu
+            .extend((0..ds).map(|i| wf.value_at(i as f64 / fs, 0.0)));
+        self.hv.clear();
+        self.hv
+            .extend((0..ds).map(|i| wf.value_at(i as f64 / fs, 0.5 * PI)));
+        unit.clear();
+        unit.extend((0..coarse.span() + 8).map(|i| wf.value_at(i as f64 / fs, 0.3) as f32));
+        self.unit_coarse = coarse.naive(unit, 0, 0).max(1e-30);
+        self.ds = ds;
+        self.model = model;
+        self.tol = d.shape_tolerance as f64;
+    }
+
     /// Coarse lags whose pulse start lies in the window: `[qa, qb)`.
     pub fn lag_range(&self, w: &Window) -> (i64, i64) {
         (

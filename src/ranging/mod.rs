@@ -27,8 +27,10 @@ mod fit;
 mod joint;
 pub mod naive;
 pub mod record;
+pub mod shape;
 
 pub use self::core::RangingCore;
 pub use config::{DetectionConfig, DetectorChoice, RangingConfig, MAX_WINDOW_SAMPLES};
 pub use error::RangingError;
 pub use record::{ArrivalQuality, ChannelArrival, PingRecord, CHANNELS};
+pub use shape::{PulseShape, ShapeEstimate};

@@ -1,0 +1,484 @@
+//! Learning the received pulse shape from the capture's own strong pings
+//! (issue 8, item 1).
+//!
+//! Nobody knows a transducer's envelope exactly, and a template of the
+//! wrong shape biases every arrival (a rectangle on a resonator's slow rise
+//! is centimetres late). With [`PulseShape::Auto`] the core starts from
+//! [`AUTO_INITIAL_ENVELOPE`], a smooth-edged template that does not snap
+//! ranges to the sample grid, and fits the envelope family of
+//! [`crate::waveform`] to its first strong detections:
+//!
+//! - a detection counts when it is not `Marginal` (one path, no onset
+//!   search, no masking) and at least [`ESTIMATE_MIN_SNR_DB`] above the
+//!   noise (saturated samples are left out of every member's fit, and
+//!   a detection with more than half its stretch saturated is skipped);
+//! - each family member `θ` on the grid [`cosine_grid_s`] (rectangle and
+//!   raised-cosine edges, 0–0.3 ms) and [`RESONATOR_GRID_Q`] (Q 3–15) is
+//!   fitted to the same fixed stretch of samples around the detection:
+//!   delay (integer scan over ±[`SEARCH_S`], then the fit's own fractional
+//!   refinement), complex amplitude and the fit's low-frequency nuisance by
+//!   least squares, giving its residual `RSS_θ`;
+//! - with white Gaussian noise of one variance the log-likelihood of the
+//!   detections is `−Σ RSS_θ / 2σ²` once delays and amplitudes are
+//!   maximised out (a profile likelihood), so the maximum-likelihood shape
+//!   minimises the summed residual. Once the detections carry
+//!   [`ESTIMATE_INFORMATION`] (or [`ESTIMATE_MAX_DETECTIONS`] were seen)
+//!   the grid's best member is taken, refined by the vertex of
+//!   the parabola through it and its two neighbours in its branch;
+//! - from the next ping on, the fit uses it ([`RangingCore::shape`]
+//!   reports what was found and from which ping).
+//!
+//! Cost: at most 3 detections per ping, each `(cosine + resonator grid) ×
+//! (scan + refinement)` least-squares solves over a fixed-length region,
+//! all on buffers allocated in [`ShapeEstimator::new`]; it runs where the
+//! core finishes a window, so it does not depend on how the stream is
+//! chunked. Firmware that knows its transducer gives
+//! [`PulseShape::Given`] and the envelope in `RangingConfig::waveform`.
+//!
+//! [`RangingCore::shape`]: super::RangingCore::shape
+
+use super::fit::{lsq, refine, trend, PulseModel, Region, TREND_TERMS};
+use super::record::{ArrivalQuality, PingRecord, CHANNELS};
+use crate::waveform::{Envelope, Waveform};
+use core::f64::consts::PI;
+
+/// How the core knows the received pulse's envelope.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PulseShape {
+    /// `RangingConfig::waveform.envelope` is the received envelope.
+    Given,
+    /// Estimated from the capture (module doc); `waveform.envelope` is
+    /// ignored.
+    Auto,
+}
+
+/// The template [`PulseShape::Auto`] uses until it has an estimate: the
+/// Q = 8 resonator (τ = 0.255 ms), in the middle of the family's rise
+/// times, smooth (its residual is smooth in the delay: no snapping to the
+/// sample grid). Measured (`examples/shape_report.rs matrix`): at 6 dB it
+/// detects every member of the family; a cosine or rectangular template
+/// loses 1–77 % of the slow resonators' pings at 20 dB.
+pub const AUTO_INITIAL_ENVELOPE: Envelope = Envelope::Resonator { q: 8.0 };
+
+/// Least SNR of a detection the estimate uses, dB: the core's own
+/// `Marginal` limit, below which detections are too often noise.
+pub const ESTIMATE_MIN_SNR_DB: f32 = 6.0;
+
+/// Information the estimate waits for: the summed linear SNR
+/// `Σ 10^(SNR/10)` of its detections (each detection's pulse energy over
+/// the noise is proportional to it). `12 · 10^1.5` is twelve detections at
+/// 15 dB (4 pings × 3 channels), or 95 at 6 dB: the shape's share of the
+/// residual (a few % of the edge energy between neighbouring grid members)
+/// then stands above the χ² scatter of the summed residual.
+pub const ESTIMATE_INFORMATION: f64 = 12.0 * 31.622_776_601_683_793;
+
+/// Most detections the estimate waits for (100 pings × 3 channels): it is
+/// then taken with what it has, so a weak capture is not left on the
+/// initial template for ever.
+pub const ESTIMATE_MAX_DETECTIONS: usize = 300;
+
+/// Delay search around the detected arrival, s: covers the bias of the
+/// initial template on the family's slowest member (≈ τ = 0.48 ms / 2).
+pub const SEARCH_S: f64 = 0.3e-3;
+
+/// Samples modelled as silence before the earliest start and after the
+/// longest support, s (the core's own lead guard).
+const GUARD_S: f64 = 0.2e-3;
+
+/// Raised-cosine edge lengths of the grid, s (0: the rectangle).
+pub const COSINE_GRID_S: [f64; 9] = [
+    0.0, 25e-6, 50e-6, 75e-6, 100e-6, 150e-6, 200e-6, 250e-6, 300e-6,
+];
+/// Resonator quality factors of the grid.
+pub const RESONATOR_GRID_Q: [f64; 9] = [3.0, 4.0, 5.0, 6.0, 7.5, 9.0, 10.5, 12.5, 15.0];
+
+/// The grid's raised-cosine edges that fit a pulse of `duration_s` (at most
+/// half of it), s.
+pub fn cosine_grid_s(duration_s: f64) -> impl Iterator<Item = f64> {
+    COSINE_GRID_S
+        .into_iter()
+        .filter(move |&r| r <= 0.5 * duration_s)
+}
+
+const N_COS: usize = COSINE_GRID_S.len();
+const N_RES: usize = RESONATOR_GRID_Q.len();
+const N_CAND: usize = N_COS + N_RES;
+
+/// What the estimate found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShapeEstimate {
+    /// The envelope used from `from_ping` on.
+    pub envelope: Envelope,
+    /// Detections it was fitted to.
+    pub detections: usize,
+    /// First ping decided with it.
+    pub from_ping: u64,
+    /// Its summed residual over that of the initial template on the same
+    /// samples (≤ 1: how much better it explains them).
+    pub residual_ratio: f64,
+}
+
+/// The estimator's state and scratch (sized once).
+#[derive(Debug)]
+pub(crate) struct ShapeEstimator {
+    fs: f64,
+    models: Vec<PulseModel>,
+    /// Grid members usable with this pulse length (a ramp longer than half
+    /// the pulse is not).
+    usable: [bool; N_CAND],
+    initial: PulseModel,
+    rss: [f64; N_CAND],
+    rss_initial: f64,
+    used: usize,
+    info: f64,
+    search: i64,
+    lead: i64,
+    len: usize,
+    clip: f32,
+    y: Vec<f64>,
+    w: Vec<f64>,
+    sn: Vec<f64>,
+    cn: Vec<f64>,
+    trend_tab: Vec<[f64; TREND_TERMS]>,
+    result: Option<ShapeEstimate>,
+}
+
+impl ShapeEstimator {
+    /// For pulses like `waveform` (its envelope ignored) at `fs`.
+    pub fn new(waveform: &Waveform, fs: f64, clip: f32) -> ShapeEstimator {
+        let mut models = Vec::with_capacity(N_CAND);
+        let mut usable = [false; N_CAND];
+        for (i, &r) in COSINE_GRID_S.iter().enumerate() {
+            usable[i] = r <= 0.5 * waveform.duration_s;
+            let env = if r > 0.0 {
+                Envelope::Tapered {
+                    ramp_s: r.min(0.5 * waveform.duration_s),
+                }
+            } else {
+                Envelope::Rectangular
+            };
+            models.push(PulseModel::new(waveform.with_envelope(env), fs));
+        }
+        for (i, &q) in RESONATOR_GRID_Q.iter().enumerate() {
+            usable[N_COS + i] = true;
+            models.push(PulseModel::new(
+                waveform.with_envelope(Envelope::Resonator { q }),
+                fs,
+            ));
+        }
+        let longest = models.iter().map(|m| m.len_samples).fold(0.0, f64::max);
+        let search = (SEARCH_S * fs).ceil() as i64;
+        let lead = (GUARD_S * fs).ceil() as i64;
+        let len = (2 * (search + lead) + longest.ceil() as i64 + 2) as usize;
+        let omega = 2.0 * PI * waveform.carrier_hz / fs;
+        ShapeEstimator {
+            fs,
+            models,
+            usable,
+            initial: PulseModel::new(waveform.with_envelope(AUTO_INITIAL_ENVELOPE), fs),
+            rss: [0.0; N_CAND],
+            rss_initial: 0.0,
+            used: 0,
+            info: 0.0,
+            search,
+            lead,
+            len,
+            clip,
+            y: vec![0.0; len],
+            w: vec![1.0; len],
+            sn: (0..len).map(|m| (omega * m as f64).sin()).collect(),
+            cn: (0..len).map(|m| (omega * m as f64).cos()).collect(),
+            trend_tab: (0..len).map(|m| trend(m, len)).collect(),
+            result: None,
+        }
+    }
+
+    /// The grid member with the longest support: what the core's buffers
+    /// and margins are sized for (a refined estimate stays inside the grid's
+    /// span, so never longer).
+    pub fn longest(&self) -> Waveform {
+        self.models
+            .iter()
+            .map(|m| m.wf)
+            .fold(self.initial.wf, |a, b| {
+                if b.support_s() > a.support_s() {
+                    b
+                } else {
+                    a
+                }
+            })
+    }
+
+    /// The template used until the estimate is complete.
+    pub fn initial(&self) -> Waveform {
+        self.initial.wf
+    }
+
+    /// The shape check's mismatch allowance while the initial template is
+    /// in use: the largest fraction of a noiseless family member's energy
+    /// that the initial template leaves unexplained (best delay, amplitude
+    /// and phase; over the grid, two sub-sample offsets and two phases),
+    /// plus half of it for the noise-free fit's optimism. Without it, the
+    /// shape check rejects the very pings the estimate learns from.
+    pub fn learning_tolerance(&self) -> f64 {
+        let len = self.len;
+        let mut y = vec![0.0; len];
+        let w = vec![1.0; len];
+        let mut worst = 0.0f64;
+        for (i, m) in self.models.iter().enumerate() {
+            if !self.usable[i] {
+                continue;
+            }
+            for (off, phi) in [(0.0, 0.3), (0.5, 1.9)] {
+                let start = (self.search + self.lead) as f64 + off;
+                for (n, v) in y.iter_mut().enumerate() {
+                    *v = m.wf.value_at((n as f64 - start) / self.fs, phi);
+                }
+                let energy: f64 = y.iter().map(|v| v * v).sum();
+                let reg = Region::new(&y, &w, 0.0, &self.sn, &self.cn).with_trend(&self.trend_tab);
+                let rss = best_rss(&self.initial, &reg, start, self.search);
+                worst = worst.max(rss / energy.max(1e-300));
+            }
+        }
+        (1.5 * worst).min(1.0)
+    }
+
+    /// What was found, once found.
+    pub fn result(&self) -> Option<ShapeEstimate> {
+        self.result
+    }
+
+    /// The estimate from the detections seen so far, without waiting for
+    /// [`ESTIMATE_INFORMATION`] (`None` before the first detection); its
+    /// `from_ping` is `next_ping`. For a caller at the end of a capture.
+    pub fn estimate_now(&self, next_ping: u64) -> Option<ShapeEstimate> {
+        if let Some(r) = self.result {
+            return Some(r);
+        }
+        if self.used == 0 {
+            return None;
+        }
+        let best = self.best();
+        Some(ShapeEstimate {
+            envelope: self.refined(best),
+            detections: self.used,
+            from_ping: next_ping,
+            residual_ratio: self.rss[best] / self.rss_initial.max(1e-300),
+        })
+    }
+
+    /// The grid member of least summed residual.
+    fn best(&self) -> usize {
+        (0..N_CAND)
+            .filter(|&i| self.usable[i])
+            .map(|i| (i, self.rss[i]))
+            .fold((0, f64::INFINITY), |b, c| if c.1 < b.1 { c } else { b })
+            .0
+    }
+
+    /// Back to no estimate.
+    pub fn reset(&mut self) {
+        self.rss = [0.0; N_CAND];
+        self.rss_initial = 0.0;
+        self.used = 0;
+        self.info = 0.0;
+        self.result = None;
+    }
+
+    /// Uses the strong detections of `rec` (raw samples `raws[ch]` starting
+    /// at absolute sample `raw_base[ch]`). Returns the estimated waveform
+    /// the first time the estimate is complete.
+    pub fn observe(
+        &mut self,
+        rec: &PingRecord,
+        raws: [(&[f32], i64); CHANNELS],
+    ) -> Option<Waveform> {
+        if self.result.is_some() {
+            return None;
+        }
+        for (ch, &(raw, base)) in raws.iter().enumerate() {
+            let Some(a) = rec.channels[ch] else { continue };
+            // A `Marginal` arrival needed the echo model, the onset search
+            // or impulse masking: an overlapping echo distorts its apparent
+            // shape (learnt from them, the overhead fixture's cancelling
+            // echo read as 0.3 ms edges).
+            if a.quality == ArrivalQuality::Marginal
+                || a.snr_db.is_nan()
+                || a.snr_db < ESTIMATE_MIN_SNR_DB
+            {
+                continue;
+            }
+            let start = a.arrival_s * self.fs;
+            if !start.is_finite() {
+                continue;
+            }
+            let n0 = start.floor() as i64 - self.search - self.lead;
+            let i0 = n0 - base;
+            if i0 < 0 || i0 as usize + self.len > raw.len() {
+                continue;
+            }
+            let slice = &raw[i0 as usize..i0 as usize + self.len];
+            // Saturated samples are left out of every member's fit alike
+            // (the comparison stays on the same samples): a clipped
+            // capture's edges still tell its shape.
+            for ((y, w), &x) in self.y.iter_mut().zip(self.w.iter_mut()).zip(slice) {
+                *y = x as f64;
+                *w = if x.abs() >= self.clip { 0.0 } else { 1.0 };
+            }
+            if self.w.iter().sum::<f64>() < 0.5 * self.len as f64 {
+                continue;
+            }
+            let mut reg =
+                Region::new(&self.y, &self.w, 0.0, &self.sn, &self.cn).with_trend(&self.trend_tab);
+            reg.n0 = n0;
+            for i in 0..N_CAND {
+                if self.usable[i] {
+                    self.rss[i] += best_rss(&self.models[i], &reg, start, self.search);
+                }
+            }
+            self.rss_initial += best_rss(&self.initial, &reg, start, self.search);
+            self.used += 1;
+            self.info += 10f64.powf(f64::from(a.snr_db.min(40.0)) / 10.0);
+        }
+        if self.used == 0
+            || (self.info < ESTIMATE_INFORMATION && self.used < ESTIMATE_MAX_DETECTIONS)
+        {
+            return None;
+        }
+        let best = self.best();
+        let envelope = self.refined(best);
+        let wf = self.models[best].wf.with_envelope(envelope);
+        self.result = Some(ShapeEstimate {
+            envelope,
+            detections: self.used,
+            from_ping: rec.ping + 1,
+            residual_ratio: self.rss[best] / self.rss_initial.max(1e-300),
+        });
+        Some(wf)
+    }
+
+    /// The vertex of the parabola through grid member `i` and its
+    /// neighbours in its branch, inside their span; the member itself at a
+    /// branch end.
+    fn refined(&self, i: usize) -> Envelope {
+        let (lo, hi, p): (usize, usize, &[f64]) = if i < N_COS {
+            (0, N_COS, &COSINE_GRID_S)
+        } else {
+            (N_COS, N_CAND, &RESONATOR_GRID_Q)
+        };
+        let k = i - lo;
+        let member = self.models[i].wf.envelope;
+        if i == lo || i + 1 >= hi || !self.usable[i + 1] {
+            return member;
+        }
+        let (x0, x1, x2) = (p[k - 1], p[k], p[k + 1]);
+        let (y0, y1, y2) = (self.rss[i - 1], self.rss[i], self.rss[i + 1]);
+        // Lagrange parabola through three points: vertex where its
+        // derivative vanishes.
+        let d0 = (y1 - y0) / (x1 - x0);
+        let d1 = (y2 - y1) / (x2 - x1);
+        let curv = (d1 - d0) / (x2 - x0);
+        if curv.is_nan() || curv <= 0.0 {
+            return member;
+        }
+        let x = (0.5 * (x0 + x1) - d0 / (2.0 * curv)).clamp(x0, x2);
+        match member {
+            Envelope::Resonator { .. } => Envelope::Resonator { q: x },
+            _ if x <= 0.0 => Envelope::Rectangular,
+            _ => Envelope::Tapered { ramp_s: x },
+        }
+    }
+}
+
+/// Least residual of one path of `model` starting within `±search`
+/// samples of `start` (absolute, fractional): integer scan, then the fit's
+/// refinement within a sample of the best.
+fn best_rss(model: &PulseModel, reg: &Region, start: f64, search: i64) -> f64 {
+    let c = start.round();
+    let mut best = (c, f64::INFINITY);
+    for d in -search..=search {
+        let t = c + d as f64;
+        let f = lsq(model, reg, &[t], true);
+        if f.rss < best.1 {
+            best = (t, f.rss);
+        }
+    }
+    let (_, f) = refine(model, reg, [best.0, 0.0], 1, 0, best.0 - 1.0, best.0 + 1.0);
+    f.rss.min(best.1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ranging::record::ChannelArrival;
+    use crate::rng::Rng;
+
+    #[allow(clippy::needless_range_loop)]
+    /// Four pings of clean 20 dB detections of each true shape: the estimate
+    /// lands on (or next to) it.
+    #[test]
+    fn recovers_the_family_member_from_clean_detections() {
+        let base = Waveform::default();
+        let fs = 40_000.0;
+        for truth in [
+            Envelope::Rectangular,
+            Envelope::Tapered { ramp_s: 50e-6 },
+            Envelope::Tapered { ramp_s: 250e-6 },
+            Envelope::Resonator { q: 3.5 },
+            Envelope::Resonator { q: 8.0 },
+            Envelope::Resonator { q: 14.0 },
+        ] {
+            let wf = base.with_envelope(truth);
+            let mut est = ShapeEstimator::new(&base, fs, 0.9999);
+            let mut rng = Rng::new(7);
+            let sigma = 0.01;
+            let amp = sigma * (2.0 * 100.0f64).sqrt();
+            let mut got = None;
+            for ping in 0..4u64 {
+                let mut raws = [[0.0f32; 600]; CHANNELS];
+                let mut rec = PingRecord {
+                    ping,
+                    emission_s: 0.0,
+                    channels: [None; CHANNELS],
+                };
+                for ch in 0..CHANNELS {
+                    let tau = 150.0 + rng.uniform_in(0.0, 1.0) + ch as f64;
+                    let phi = rng.uniform_in(0.0, 2.0 * PI);
+                    for (n, x) in raws[ch].iter_mut().enumerate() {
+                        *x = (amp * wf.value_at((n as f64 - tau) / fs, phi)
+                            + sigma * rng.gaussian()) as f32;
+                    }
+                    rec.channels[ch] = Some(ChannelArrival {
+                        // The initial template's detection: a few samples off.
+                        arrival_s: (tau + 3.0) / fs,
+                        range_m: 0.0,
+                        snr_db: 20.0,
+                        phase_rad: 0.0,
+                        quality: ArrivalQuality::Good,
+                    });
+                }
+                let views = [0, 1, 2].map(|c| (&raws[c][..], 0i64));
+                if let Some(w) = est.observe(&rec, views) {
+                    got = Some(w.envelope);
+                }
+            }
+            let got = got.expect("an estimate after 6 detections");
+            let r = est.result().unwrap();
+            // 100 (20 dB) per detection: 379 is reached after 2 pings.
+            assert_eq!((r.detections, r.from_ping), (6, 2));
+            match (truth, got) {
+                (Envelope::Rectangular, Envelope::Rectangular) => {}
+                (Envelope::Rectangular, Envelope::Tapered { ramp_s }) => {
+                    assert!(ramp_s < 25e-6, "{truth} → {got}")
+                }
+                (Envelope::Tapered { ramp_s: a }, Envelope::Tapered { ramp_s: b }) => {
+                    assert!((a - b).abs() <= 25e-6, "{truth} → {got}")
+                }
+                (Envelope::Resonator { q: a }, Envelope::Resonator { q: b }) => {
+                    assert!((a - b).abs() <= 0.2 * a, "{truth} → {got}")
+                }
+                _ => panic!("{truth} → {got}"),
+            }
+        }
+    }
+}
