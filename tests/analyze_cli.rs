@@ -1,5 +1,7 @@
 //! `tracking-buoy analyze` end to end: the built binary on captures written
 //! here (exact fractional delays from `Waveform::value_at`), good and bad.
+// The built binary / module needs the `cli` feature (`cargo test --no-default-features` skips this file).
+#![cfg(feature = "cli")]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,14 +1,48 @@
 //! `tracking-buoy analyze` on the shipped fixtures, against their truth
 //! files: one row per emission with a complete window, ping times, a range
 //! exactly where the beacon emitted (no false fix, no invented range),
-//! median errors at the centimetre level, the clipped capture flagged, and
+//! median and largest errors and the count of valid rows at their measured
+//! levels (constants below), the clipped capture flagged, and
 //! the `valid` column consistent with eq. (1)–(3).
+// The built binary / module needs the `cli` feature (`cargo test --no-default-features` skips this file).
+#![cfg(feature = "cli")]
 
 use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
 
 type Table = Vec<HashMap<String, String>>;
+
+// Per fixture: the largest |error| and the number of valid rows `analyze`
+// must give. Errors: the measured max + 30 % (at most the rectangular
+// tone's floor: every fixture uses the 1 ms rectangular tone, whose start
+// is known only to the sample grid, ±1.5 samples = 5.6 cm when its edge
+// samples sit on carrier zero crossings). Valid rows: the measured count,
+// which is every row reported (the last emission's window ends with the
+// file, so it is not reported). Re-measure with
+// `cargo test --test analyze_fixtures -- --nocapture`.
+
+/// white_20db: max 0.0325 m measured; 9 rows, 9 valid.
+const WHITE_MAX_M: f64 = 0.042;
+const WHITE_VALID: usize = 9;
+/// static_280m: max 0.0071 m measured; 4 rows, 4 valid.
+const STATIC_MAX_M: f64 = 0.0095;
+const STATIC_VALID: usize = 4;
+/// dropouts: max 0.0199 m measured; 14 rows, 11 valid (4, 5, 11 missing).
+const DROPOUTS_MAX_M: f64 = 0.026;
+const DROPOUTS_VALID: usize = 11;
+/// harbour: max 0.0443 m measured; 9 rows, 9 valid.
+const HARBOUR_MAX_M: f64 = 0.056;
+const HARBOUR_VALID: usize = 9;
+/// clipped_i16: max 0.0325 m measured; 4 rows, 4 valid.
+const CLIPPED_MAX_M: f64 = 0.042;
+const CLIPPED_VALID: usize = 4;
+/// overhead_multipath: max 0.0190 m measured; 4 rows, 4 valid.
+const OVERHEAD_MAX_M: f64 = 0.025;
+const OVERHEAD_VALID: usize = 4;
+/// shallow_multipath: max 0.0297 m measured; 4 rows, 4 valid.
+const SHALLOW_MAX_M: f64 = 0.039;
+const SHALLOW_VALID: usize = 4;
 
 fn parse(text: &str) -> Table {
     let mut lines = text.lines();
@@ -102,12 +136,43 @@ fn median(e: &[f64]) -> f64 {
     e[e.len() / 2]
 }
 
+fn max(e: &[f64]) -> f64 {
+    e.last().copied().unwrap_or(f64::NAN)
+}
+
+fn valid(rows: &Table) -> usize {
+    rows.iter().filter(|r| r["valid"] == "true").count()
+}
+
+/// Median and max error within `max_m`, at least `min_valid` valid rows.
+fn assert_levels(name: &str, rows: &Table, e: &[f64], max_m: f64, min_valid: usize) {
+    println!(
+        "{name}: {} rows, {} valid, {} ranges, median {:.4} m, max {:.4} m",
+        rows.len(),
+        valid(rows),
+        e.len(),
+        median(e),
+        max(e)
+    );
+    assert!(median(e) < 0.03, "{name}: median error {}", median(e));
+    assert!(max(e) < max_m, "{name}: max error {} m", max(e));
+    assert!(
+        valid(rows) >= min_valid,
+        "{name}: {} valid rows, want {min_valid}",
+        valid(rows)
+    );
+}
+
 #[test]
 fn white_and_static() {
-    for name in ["white_20db", "static_280m"] {
+    for (name, max_m, valid) in [
+        ("white_20db", WHITE_MAX_M, WHITE_VALID),
+        ("static_280m", STATIC_MAX_M, STATIC_VALID),
+    ] {
         let (rows, e) = check(name);
         assert!(rows.iter().all(|r| r["valid"] == "true"), "{name}");
-        assert!(median(&e) < 0.03, "{name}: median error {}", median(&e));
+        assert_eq!(e.len(), 3 * rows.len(), "{name}: every channel ranged");
+        assert_levels(name, &rows, &e, max_m, valid);
     }
 }
 
@@ -120,18 +185,23 @@ fn dropouts_give_no_false_fix() {
         .map(|r| r["ping"].as_str())
         .collect();
     assert_eq!(missing, ["4", "5", "11"]);
-    assert!(median(&e) < 0.03);
+    // The 11 emitted pings reported, every channel, every one valid.
+    assert_eq!(e.len(), 3 * DROPOUTS_VALID);
+    assert_levels("dropouts", &rows, &e, DROPOUTS_MAX_M, DROPOUTS_VALID);
 }
 
 #[test]
 fn harbour_clipped_multipath() {
-    let (_, e) = check("harbour");
-    assert!(median(&e) < 0.03, "harbour median {}", median(&e));
+    let (rows, e) = check("harbour");
+    assert_levels("harbour", &rows, &e, HARBOUR_MAX_M, HARBOUR_VALID);
     let (rows, e) = check("clipped_i16");
-    assert!(median(&e) < 0.03);
+    assert_levels("clipped_i16", &rows, &e, CLIPPED_MAX_M, CLIPPED_VALID);
     assert!(rows.iter().all(|r| r["quality1"] == "clipped"));
-    for name in ["overhead_multipath", "shallow_multipath"] {
-        let (_, e) = check(name);
-        assert!(median(&e) < 0.03, "{name} median {}", median(&e));
+    for (name, max_m, min_valid) in [
+        ("overhead_multipath", OVERHEAD_MAX_M, OVERHEAD_VALID),
+        ("shallow_multipath", SHALLOW_MAX_M, SHALLOW_VALID),
+    ] {
+        let (rows, e) = check(name);
+        assert_levels(name, &rows, &e, max_m, min_valid);
     }
 }

@@ -1,4 +1,6 @@
 //! `tracking-buoy locate` run as a user would: the built binary.
+// The built binary / module needs the `cli` feature (`cargo test --no-default-features` skips this file).
+#![cfg(feature = "cli")]
 
 use geographiclib_rs::{DirectGeodesic, Geodesic};
 use std::process::Command;

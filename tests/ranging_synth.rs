@@ -8,6 +8,34 @@ use tracking_buoy::synth::{
 };
 use tracking_buoy::waveform::Waveform;
 
+// Asserted levels: each is the level measured on the test's fixed seed plus
+// a margin (about 30 % on an error; for the rectangular tone its physical
+// floor, ±1.5 samples = 5.6 cm when the edge samples sit on carrier zero
+// crossings, plus 5 mm of noise), so a regression fails. The measured value
+// is in each comment; re-measure after a change to the core with
+// `cargo test --test ranging_synth -- --nocapture` (each test prints it).
+
+/// `overhead_surface_echo_does_not_move_the_arrival` (seed 7, ramped, 4 s):
+/// largest |error|, m. Measured 0.0130 m over 57 fixes (the test used to
+/// allow 0.10 m).
+const OVERHEAD_RAMPED_MAX_M: f64 = 0.017;
+/// `shallow_multipath_rect_direct_path_not_the_bottom_echo` (seed 3, rect,
+/// 1.2 s): largest |error|, m. Measured 0.0466 m over 15 fixes (the test
+/// used to allow 0.2 m); the rect floor 5.6 cm + 5 mm.
+const SHALLOW_RECT_MAX_M: f64 = 0.061;
+/// `dropped_pings_and_bursts_give_no_false_fix` (seed 8, rect, 10 s):
+/// fraction of the emitted channel-pings detected. Measured 1.0.
+const DROPOUTS_MIN_DETECTION: f64 = 1.0;
+/// Same test: largest |error|, m. Measured 0.0558 m; the rect floor + 5 mm.
+const DROPOUTS_MAX_M: f64 = 0.061;
+/// `harbour_shrimp_clicks_are_not_taken_for_the_pulse` (seed 3, ramped,
+/// 2 s): fraction of the emitted channel-pings detected. Measured 0.963
+/// (26 of 27).
+const HARBOUR_MIN_DETECTION: f64 = 0.96;
+/// Same test: largest |error|, m. Measured 0.0133 m (the test used to
+/// allow 0.05 m).
+const HARBOUR_RAMPED_MAX_M: f64 = 0.017;
+
 /// Renders `seconds` of `cfg` and runs the core on it in blocks of `block`
 /// frames, as f32 or int16.
 fn run(
@@ -142,7 +170,13 @@ fn overhead_surface_echo_does_not_move_the_arrival() {
     );
     let (errs, missed, invented) = score(&recs, &truth);
     assert_eq!((missed, invented), (0, 0));
-    assert!(errs.iter().all(|&e| e < 0.10), "{errs:?}");
+    let max = errs.iter().copied().fold(0.0, f64::max);
+    println!(
+        "overhead ramped seed 7: max {max:.4} m over {} fixes",
+        errs.len()
+    );
+    assert!(errs.len() >= 57, "{} fixes", errs.len());
+    assert!(max < OVERHEAD_RAMPED_MAX_M, "max {max} m: {errs:?}");
 }
 
 #[test]
@@ -157,9 +191,21 @@ fn dropped_pings_and_bursts_give_no_false_fix() {
         truth.iter().any(|t| !t.emitted && t.bursts > 0),
         "scenario has bursts in dropped windows"
     );
-    let (errs, _missed, invented) = score(&recs, &truth);
+    let (errs, missed, invented) = score(&recs, &truth);
     assert_eq!(invented, 0);
-    assert!(errs.iter().all(|&e| e < 0.06), "{errs:?}");
+    // A core that detects nothing invents nothing either: the emitted pings
+    // must be found, too.
+    let emitted = truth
+        .iter()
+        .filter(|t| t.emitted && recs.iter().any(|r| r.ping == t.ping))
+        .count();
+    assert!(emitted >= 30, "{emitted} emitted pings reported");
+    assert_eq!(errs.len() + missed, 3 * emitted);
+    let detection = errs.len() as f64 / (3 * emitted) as f64;
+    let max = errs.iter().copied().fold(0.0, f64::max);
+    println!("dropouts seed 8: detection {detection:.4}, max {max:.4} m");
+    assert!(detection >= DROPOUTS_MIN_DETECTION, "detection {detection}");
+    assert!(max < DROPOUTS_MAX_M, "max {max} m: {errs:?}");
 }
 
 #[test]
@@ -237,10 +283,14 @@ fn harbour_shrimp_clicks_are_not_taken_for_the_pulse() {
         4000,
         false,
     );
-    let (errs, _missed, invented) = score(&recs, &truth);
+    let (errs, missed, invented) = score(&recs, &truth);
     assert_eq!(invented, 0);
     assert!(errs.len() >= 15, "{} fixes", errs.len());
-    assert!(errs.iter().all(|&e| e < 0.05), "{errs:?}");
+    let detection = errs.len() as f64 / (errs.len() + missed) as f64;
+    let max = errs.iter().copied().fold(0.0, f64::max);
+    println!("harbour ramped seed 3: detection {detection:.4}, max {max:.4} m");
+    assert!(detection >= HARBOUR_MIN_DETECTION, "detection {detection}");
+    assert!(max < HARBOUR_RAMPED_MAX_M, "max {max} m: {errs:?}");
 }
 
 #[test]
@@ -256,7 +306,13 @@ fn shallow_multipath_rect_direct_path_not_the_bottom_echo() {
     );
     let (errs, missed, invented) = score(&recs, &truth);
     assert_eq!((missed, invented), (0, 0));
-    assert!(errs.iter().all(|&e| e < 0.2), "{errs:?}");
+    assert!(errs.len() >= 12, "{} fixes", errs.len());
+    let max = errs.iter().copied().fold(0.0, f64::max);
+    println!(
+        "shallow rect seed 3: max {max:.4} m over {} fixes",
+        errs.len()
+    );
+    assert!(max < SHALLOW_RECT_MAX_M, "max {max} m: {errs:?}");
 }
 
 /// A 2 ms pulse at −3 dB: one channel alone detects under half of the pings

@@ -1,4 +1,6 @@
 //! `tracking-buoy simulate`: files and columns, and one-line errors.
+// The built binary / module needs the `cli` feature (`cargo test --no-default-features` skips this file).
+#![cfg(feature = "cli")]
 
 use std::process::Command;
 

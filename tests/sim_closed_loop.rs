@@ -1,4 +1,6 @@
 //! Closed-loop runs of the simulator with the MPC baseline (ideal measurements).
+// The built binary / module needs the `sim` feature (`cargo test --no-default-features` skips this file).
+#![cfg(feature = "sim")]
 
 use tracking_buoy::sim::closed_loop::{run, Phase, Scenario};
 use tracking_buoy::sim::mpc::{Mpc, MpcConfig, MpcController};

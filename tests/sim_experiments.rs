@@ -1,4 +1,6 @@
 //! The experiment harness end to end on the MPC baseline (quick settings).
+// The built binary / module needs the `sim` feature (`cargo test --no-default-features` skips this file).
+#![cfg(feature = "sim")]
 
 use tracking_buoy::sim::closed_loop::MeasurementMode;
 use tracking_buoy::sim::experiments::{self, ControllerSpec, ExperimentOptions};

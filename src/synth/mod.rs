@@ -27,6 +27,8 @@ pub mod ping;
 pub mod propagation;
 pub mod render;
 pub mod scenario;
+pub mod shuttle;
+pub mod sweep;
 
 pub use capture::{frames_for, truth_for, CaptureSynth};
 pub use clicks::ShrimpConfig;

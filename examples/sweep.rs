@@ -1,0 +1,168 @@
+//! The randomized scenario sweep (issue 8 item 8): `N` scenarios drawn from
+//! seed `S` out of the stated physical ranges (`tracking_buoy::synth::sweep`),
+//! each a short synthesized capture with exact truth, run through the
+//! ranging core and scored. Prints per class RMSE, RMSE/CRB, p95, max,
+//! detection, false fixes and invented fixes; the same per sample rate and
+//! pulse shape; and the worst 10 scenarios with the command that reproduces
+//! each.
+//!
+//! ```sh
+//! cargo run --profile fastrel --example sweep -- --scenarios 2000 --seed 1
+//! cargo run --profile fastrel --example sweep -- --seed 1 --index 17   # one scenario, every fix
+//! ```
+//! `--seconds` (default 2 = 10 pings) sets each capture's length,
+//! `--threads` rayon's pool size (default: all cores).
+
+use tracking_buoy::synth::sweep::{
+    run_parallel, run_scenario, summarize, worst_first, ClassSummary, PulseShape, ScenarioScore,
+    SweepScenario, CLASSES,
+};
+
+fn arg<T: std::str::FromStr>(args: &[String], name: &str) -> Option<T> {
+    let i = args.iter().position(|a| a == name)?;
+    match args.get(i + 1).map(|v| v.parse()) {
+        Some(Ok(v)) => Some(v),
+        _ => {
+            eprintln!("sweep: {name} needs a value");
+            std::process::exit(2);
+        }
+    }
+}
+
+fn header() {
+    println!(
+        "| {:<16} | {:>5} | {:>6} | {:>7} | {:>8} | {:>7} | {:>7} | {:>8} | {:>5} | {:>9} |",
+        "class",
+        "scen.",
+        "fixes",
+        "RMSE cm",
+        "RMSE/CRB",
+        "p95 cm",
+        "max cm",
+        "detected",
+        "false",
+        "invented"
+    );
+    println!(
+        "|{:-<18}|{:-<7}|{:-<8}|{:-<9}|{:-<10}|{:-<9}|{:-<9}|{:-<10}|{:-<7}|{:-<11}|",
+        "", "", "", "", "", "", "", "", "", ""
+    );
+}
+
+fn row(name: &str, s: &ClassSummary) {
+    let ratio = if s.rmse_over_crb.is_finite() {
+        format!("{:.2}", s.rmse_over_crb)
+    } else {
+        "-".into()
+    };
+    println!(
+        "| {:<16} | {:>5} | {:>6} | {:>7.2} | {:>8} | {:>7.2} | {:>7.2} | {:>7.1}% | {:>5} | {:>3} / {:<5} |",
+        name,
+        s.scenarios,
+        s.fixes,
+        s.rmse_m * 100.0,
+        ratio,
+        s.p95_m * 100.0,
+        s.max_m * 100.0,
+        s.detection * 100.0,
+        s.false_fixes,
+        s.invented,
+        s.silent
+    );
+}
+
+fn one(seed: u64, index: u64, seconds: f64) {
+    let sc = SweepScenario::draw(seed, index);
+    println!("scenario {index} of seed {seed}: {}", sc.describe());
+    match run_scenario(&sc, seconds) {
+        Ok(s) => {
+            println!(
+                "CRB {:.3} cm; {} of {} channel-pings detected, {} false, {} invented in {} silent",
+                s.crb_m * 100.0,
+                s.detected,
+                s.expected,
+                s.false_fixes,
+                s.invented,
+                s.silent
+            );
+            for (e, (ping, ch)) in s.errors_m.iter().zip(&s.fix_at) {
+                println!("ping {ping:3} channel {ch}: error {:+.2} cm", e * 100.0);
+            }
+        }
+        Err(e) => {
+            eprintln!("sweep: {e}");
+            std::process::exit(1);
+        }
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let seed: u64 = arg(&args, "--seed").unwrap_or(1);
+    let seconds: f64 = arg(&args, "--seconds").unwrap_or(2.0);
+    if let Some(index) = arg::<u64>(&args, "--index") {
+        one(seed, index, seconds);
+        return;
+    }
+    let n: u64 = arg(&args, "--scenarios").unwrap_or(500);
+    if let Some(t) = arg::<usize>(&args, "--threads") {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()
+            .expect("thread pool");
+    }
+    let indices: Vec<u64> = (0..n).collect();
+    let t0 = std::time::Instant::now();
+    let mut rows: Vec<(SweepScenario, ScenarioScore)> = match run_parallel(seed, &indices, seconds)
+    {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("sweep: {e}");
+            std::process::exit(1);
+        }
+    };
+    println!(
+        "{n} scenarios of seed {seed}, {seconds} s each ({:.0} s of capture), in {:.1} s wall\n",
+        n as f64 * seconds,
+        t0.elapsed().as_secs_f64()
+    );
+    header();
+    for class in CLASSES {
+        row(
+            class.name(),
+            &summarize(rows.iter().filter(|r| r.0.class == class)),
+        );
+    }
+    row("all", &summarize(rows.iter()));
+    println!();
+    header();
+    for fs in tracking_buoy::synth::sweep::space::SAMPLE_RATES_HZ {
+        row(
+            &format!("{:.0} kHz", fs / 1e3),
+            &summarize(rows.iter().filter(|r| r.0.config.sample_rate_hz == fs)),
+        );
+    }
+    row(
+        "rect pulse",
+        &summarize(rows.iter().filter(|r| r.0.shape == PulseShape::Rect)),
+    );
+    row(
+        "cosine edges",
+        &summarize(rows.iter().filter(|r| r.0.shape != PulseShape::Rect)),
+    );
+    println!();
+    println!("Worst 10 (false + invented fixes, then misses, then max error):");
+    worst_first(&mut rows);
+    for (sc, s) in rows.iter().take(10) {
+        println!(
+            "  max {:6.2} cm, {}/{} detected, {} false, {} invented: {}\n    {}",
+            s.max_abs_m() * 100.0,
+            s.detected,
+            s.expected,
+            s.false_fixes,
+            s.invented,
+            sc.describe(),
+            sc.command()
+        );
+    }
+}

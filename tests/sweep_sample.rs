@@ -1,0 +1,217 @@
+//! CI's fixed-seed sample of the randomized scenario sweep (issue 8 item 8,
+//! `tracking_buoy::synth::sweep`): 50 scenarios per class, 2 s (10 pings)
+//! each, drawn from seed 2026 out of the stated physical ranges, scored
+//! against the synthesizer's exact truth. Each class asserts the levels
+//! measured on this sample plus a margin, so a regression of the core fails
+//! CI; the issue's goal for the class is printed beside it (met, or a known
+//! miss with the measured value).
+//!
+//! The same scenarios as `cargo run --profile fastrel --example sweep --
+//! --scenarios 250 --seed 2026` (scenario `i` has class `i % 5`); the full
+//! sweep (thousands) is in docs/ranging.md. Re-measure after a change to the
+//! core with `cargo test --test sweep_sample -- --nocapture`: each test
+//! prints its class's measured levels.
+//!
+//! Margins: detection 2 percentage points below the measured rate; counts of
+//! false fixes 15 % (at least 3) above the measured count; p95, max and
+//! RMSE/CRB 25 % above the measured value (a 50-scenario class's p95 moves by
+//! about that when one scenario's geometry changes outcome). Invented fixes
+//! (noise-only windows) must stay at the measured 0.
+
+use tracking_buoy::synth::sweep::{run_serial, summarize, ClassSummary, SweepClass, CLASSES};
+
+const SEED: u64 = 2026;
+const PER_CLASS: u64 = 50;
+const SECONDS: f64 = 2.0;
+
+/// Asserted limits of one class.
+struct Levels {
+    /// Detected / emitted channel-pings, at least.
+    min_detection: f64,
+    /// Fixes more than 0.5 m off, at most.
+    max_false_fixes: usize,
+    /// 95th percentile of |error|, m, at most.
+    max_p95_m: f64,
+    /// Largest |error|, m, at most.
+    max_max_m: f64,
+    /// RMS of error/CRB over the shaped pulses, at most.
+    max_rmse_over_crb: f64,
+}
+
+/// The issue's goal for a class, for the printed verdict.
+struct Goal {
+    min_detection: f64,
+    max_false_fixes: usize,
+    max_p95_m: f64,
+    max_rmse_over_crb: f64,
+}
+
+// Measured at the commit that added this file (the main-branch core of
+// 2026-12-17, before items 1–6 of issue 8): the values in the comments.
+
+/// Open water. Measured: detection 100.0 %, 0 false, p95 2.52 cm, max
+/// 16.37 cm, RMSE/CRB 1.06.
+const OPEN: Levels = Levels {
+    min_detection: 0.98,
+    max_false_fixes: 3,
+    max_p95_m: 0.0315,
+    max_max_m: 0.205,
+    max_rmse_over_crb: 1.33,
+};
+/// Shallow water. Measured: detection 90.3 %, 70 false, p95 178.87 cm, max
+/// 17.07 m, RMSE/CRB 955.
+const SHALLOW: Levels = Levels {
+    min_detection: 0.883,
+    max_false_fixes: 81,
+    max_p95_m: 2.24,
+    max_max_m: 21.3,
+    max_rmse_over_crb: 1195.0,
+};
+/// Overhead. Measured: detection 98.3 %, 7 false, p95 1.80 cm, max 14.99 m,
+/// RMSE/CRB 111.
+const OVERHEAD: Levels = Levels {
+    min_detection: 0.963,
+    max_false_fixes: 10,
+    max_p95_m: 0.0225,
+    max_max_m: 18.7,
+    max_rmse_over_crb: 139.0,
+};
+/// Harbour. Measured: detection 92.1 %, 115 false, p95 9.13 m, max 19.69 m,
+/// RMSE/CRB 412.
+const HARBOUR: Levels = Levels {
+    min_detection: 0.901,
+    max_false_fixes: 133,
+    max_p95_m: 11.4,
+    max_max_m: 24.6,
+    max_rmse_over_crb: 515.0,
+};
+/// Clipped (1–4× full scale, int16). Measured: detection 100.0 %, 0 false,
+/// p95 1.97 cm, max 12.68 cm, RMSE/CRB (censored-data bound) 1.51.
+const CLIPPED: Levels = Levels {
+    min_detection: 0.98,
+    max_false_fixes: 3,
+    max_p95_m: 0.0246,
+    max_max_m: 0.159,
+    max_rmse_over_crb: 1.89,
+};
+
+/// Issue 8: items 7 (open: RMSE ≤ 1.5× CRB from 6 dB), 2 (shallow: no
+/// later-path fix, p95 ≤ 3 cm, ≥ 99 %), 3 (overhead: 100 %, p95 ≤ 3 cm),
+/// 4 (harbour: ≥ 97 %, p95 ≤ 3 cm, none above 0.5 m), 5 (clipped: within
+/// 1.2× the censored-data bound).
+fn goal(class: SweepClass) -> Goal {
+    let any = f64::INFINITY;
+    match class {
+        SweepClass::Open => Goal {
+            min_detection: 1.0,
+            max_false_fixes: 0,
+            max_p95_m: any,
+            max_rmse_over_crb: 1.5,
+        },
+        SweepClass::Shallow => Goal {
+            min_detection: 0.99,
+            max_false_fixes: 0,
+            max_p95_m: 0.03,
+            max_rmse_over_crb: any,
+        },
+        SweepClass::Overhead => Goal {
+            min_detection: 1.0,
+            max_false_fixes: 0,
+            max_p95_m: 0.03,
+            max_rmse_over_crb: any,
+        },
+        SweepClass::Harbour => Goal {
+            min_detection: 0.97,
+            max_false_fixes: 0,
+            max_p95_m: 0.03,
+            max_rmse_over_crb: any,
+        },
+        SweepClass::Clipped => Goal {
+            min_detection: 1.0,
+            max_false_fixes: 0,
+            max_p95_m: any,
+            max_rmse_over_crb: 1.2,
+        },
+    }
+}
+
+fn measure(class: SweepClass) -> ClassSummary {
+    let k = CLASSES.iter().position(|&c| c == class).unwrap() as u64;
+    let indices = (0..PER_CLASS).map(|j| k + CLASSES.len() as u64 * j);
+    let rows = run_serial(SEED, indices, SECONDS).expect("every draw is a valid scenario");
+    assert!(rows.iter().all(|r| r.0.class == class));
+    summarize(rows.iter())
+}
+
+fn check(class: SweepClass, lim: &Levels) {
+    let s = measure(class);
+    let g = goal(class);
+    let ratio_ok = |limit: f64| !s.rmse_over_crb.is_finite() || s.rmse_over_crb <= limit;
+    let goal_met = s.detection >= g.min_detection
+        && s.false_fixes <= g.max_false_fixes
+        && s.p95_m <= g.max_p95_m
+        && ratio_ok(g.max_rmse_over_crb)
+        && s.invented == 0;
+    println!(
+        "{}: {} scenarios, {} fixes, detection {:.2} %, {} false, {} invented / {} silent, p95 {:.2} cm, max {:.2} cm, RMSE {:.2} cm, RMSE/CRB {:.2}; issue 8 goal {}",
+        class.name(),
+        s.scenarios,
+        s.fixes,
+        s.detection * 100.0,
+        s.false_fixes,
+        s.invented,
+        s.silent,
+        s.p95_m * 100.0,
+        s.max_m * 100.0,
+        s.rmse_m * 100.0,
+        s.rmse_over_crb,
+        if goal_met { "met" } else { "KNOWN MISS" }
+    );
+    assert_eq!(s.scenarios as u64, PER_CLASS);
+    assert!(s.fixes >= 500, "{} fixes", s.fixes);
+    assert!(s.silent > 0, "the sample has noise-only windows");
+    assert_eq!(s.invented, 0, "fixes in noise-only windows");
+    assert!(
+        s.detection >= lim.min_detection,
+        "detection {}",
+        s.detection
+    );
+    assert!(
+        s.false_fixes <= lim.max_false_fixes,
+        "{} false fixes",
+        s.false_fixes
+    );
+    assert!(s.p95_m <= lim.max_p95_m, "p95 {} m", s.p95_m);
+    assert!(s.max_m <= lim.max_max_m, "max {} m", s.max_m);
+    assert!(s.rmse_over_crb.is_finite(), "the sample has shaped pulses");
+    assert!(
+        s.rmse_over_crb <= lim.max_rmse_over_crb,
+        "RMSE/CRB {}",
+        s.rmse_over_crb
+    );
+}
+
+#[test]
+fn open_water() {
+    check(SweepClass::Open, &OPEN);
+}
+
+#[test]
+fn shallow_water() {
+    check(SweepClass::Shallow, &SHALLOW);
+}
+
+#[test]
+fn overhead() {
+    check(SweepClass::Overhead, &OVERHEAD);
+}
+
+#[test]
+fn harbour() {
+    check(SweepClass::Harbour, &HARBOUR);
+}
+
+#[test]
+fn clipped() {
+    check(SweepClass::Clipped, &CLIPPED);
+}
