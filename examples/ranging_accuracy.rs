@@ -631,6 +631,34 @@ const KNOWN_MISSES: &[(&str, &str)] = &[
     // own large errors).
     ("synth white 2 ms ramped +0 dB vs ML:", "1.17× exact ML"),
     ("synth white 2 ms ramped +3 dB vs ML:", "1.20× exact ML"),
+    // The stress generator (random geometry per ping, continuity gate off),
+    // issue 8 items 2 and 4, the decision logic's open work: low-SNR far
+    // pings whose direct path a grazing surface echo nearly cancels, fixed on
+    // the bottom echo 2–8 m later; in harbour noise, clicks and ship tonals.
+    (
+        "stress multipath rect:",
+        "p95 14.83 cm, max 403.62 cm, detection 95.3 %",
+    ),
+    (
+        "stress multipath ramped:",
+        "p95 23.55 cm, max 778.91 cm, detection 97.0 %",
+    ),
+    (
+        "stress harbour rect:",
+        "p95 8.86 cm, max 95.7 m, detection 97.0 %",
+    ),
+    (
+        "stress harbour ramped:",
+        "p95 5.69 cm, max 18.32 cm, detection 96.3 %",
+    ),
+    // A 0.52 ms interferer burst at 7.7 dB, 3 % off the carrier, 20 ms before
+    // the ping: 2 fixes 30 m early (docs/ranging.md, "stress rows").
+    ("stress dropped + bursts ramped:", "2 outliers"),
+    // One window, two channels fitting one click at 12 and 16 dB.
+    (
+        "stress noise only harbour rect:",
+        "2 invented fixes in 1000 windows",
+    ),
 ];
 
 fn main() {

@@ -148,7 +148,17 @@ fn main() {
     );
     row(
         "cosine edges",
-        &summarize(rows.iter().filter(|r| r.0.shape != PulseShape::Rect)),
+        &summarize(
+            rows.iter()
+                .filter(|r| matches!(r.0.shape, PulseShape::Cosine { .. })),
+        ),
+    );
+    row(
+        "resonator",
+        &summarize(
+            rows.iter()
+                .filter(|r| matches!(r.0.shape, PulseShape::Resonator { .. })),
+        ),
     );
     println!();
     println!("Worst 10 (false + invented fixes, then misses, then max error):");

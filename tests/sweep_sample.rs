@@ -13,7 +13,7 @@
 //! prints its class's measured levels.
 //!
 //! Margins: detection 2 percentage points below the measured rate; counts of
-//! false fixes 15 % (at least 3) above the measured count; p95, max and
+//! false fixes 15 % (at least 3) above the measured count, rounded up; p95, max and
 //! RMSE/CRB 25 % above the measured value (a 50-scenario class's p95 moves by
 //! about that when one scenario's geometry changes outcome). Invented fixes
 //! (noise-only windows) must stay at the measured 0.
@@ -46,53 +46,54 @@ struct Goal {
     max_rmse_over_crb: f64,
 }
 
-// Measured at the commit that added this file (the main-branch core of
-// 2026-12-17, before items 1–6 of issue 8): the values in the comments.
+// Measured on main's core (d3da27e) merged with `shape` (f56b05f, the
+// pulse-shape family), at the commit that added the family to the sweep:
+// the values in the comments.
 
-/// Open water. Measured: detection 100.0 %, 0 false, p95 2.52 cm, max
-/// 16.37 cm, RMSE/CRB 1.06.
+/// Open water. Measured: detection 100.00 %, 0 false, p95 3.75 cm, max
+/// 16.37 cm, RMSE/CRB 1.04.
 const OPEN: Levels = Levels {
     min_detection: 0.98,
     max_false_fixes: 3,
-    max_p95_m: 0.0315,
+    max_p95_m: 0.047,
     max_max_m: 0.205,
-    max_rmse_over_crb: 1.33,
+    max_rmse_over_crb: 1.30,
 };
-/// Shallow water. Measured: detection 90.3 %, 70 false, p95 178.87 cm, max
-/// 17.07 m, RMSE/CRB 955.
+/// Shallow water. Measured: detection 91.04 %, 8 false, p95 20.78 cm, max
+/// 3.80 m, RMSE/CRB 7.25.
 const SHALLOW: Levels = Levels {
-    min_detection: 0.883,
-    max_false_fixes: 81,
-    max_p95_m: 2.24,
-    max_max_m: 21.3,
-    max_rmse_over_crb: 1195.0,
+    min_detection: 0.89,
+    max_false_fixes: 11,
+    max_p95_m: 0.26,
+    max_max_m: 4.75,
+    max_rmse_over_crb: 9.1,
 };
-/// Overhead. Measured: detection 98.3 %, 7 false, p95 1.80 cm, max 14.99 m,
-/// RMSE/CRB 111.
+/// Overhead. Measured: detection 97.29 %, 31 false, p95 14.13 cm, max
+/// 4.42 m, RMSE/CRB 44.3.
 const OVERHEAD: Levels = Levels {
-    min_detection: 0.963,
-    max_false_fixes: 10,
-    max_p95_m: 0.0225,
-    max_max_m: 18.7,
-    max_rmse_over_crb: 139.0,
+    min_detection: 0.953,
+    max_false_fixes: 36,
+    max_p95_m: 0.177,
+    max_max_m: 5.53,
+    max_rmse_over_crb: 55.4,
 };
-/// Harbour. Measured: detection 92.1 %, 115 false, p95 9.13 m, max 19.69 m,
-/// RMSE/CRB 412.
+/// Harbour. Measured: detection 67.82 %, 80 false, p95 5.74 m, max 19.69 m,
+/// RMSE/CRB 388.
 const HARBOUR: Levels = Levels {
-    min_detection: 0.901,
-    max_false_fixes: 133,
-    max_p95_m: 11.4,
+    min_detection: 0.658,
+    max_false_fixes: 92,
+    max_p95_m: 7.18,
     max_max_m: 24.6,
-    max_rmse_over_crb: 515.0,
+    max_rmse_over_crb: 485.0,
 };
-/// Clipped (1–4× full scale, int16). Measured: detection 100.0 %, 0 false,
-/// p95 1.97 cm, max 12.68 cm, RMSE/CRB (censored-data bound) 1.51.
+/// Clipped (1–4× full scale, int16). Measured: detection 100.00 %, 0 false,
+/// p95 2.97 cm, max 12.68 cm, RMSE/CRB (censored-data bound) 1.40.
 const CLIPPED: Levels = Levels {
     min_detection: 0.98,
     max_false_fixes: 3,
-    max_p95_m: 0.0246,
+    max_p95_m: 0.0371,
     max_max_m: 0.159,
-    max_rmse_over_crb: 1.89,
+    max_rmse_over_crb: 1.75,
 };
 
 /// Issue 8: items 7 (open: RMSE ≤ 1.5× CRB from 6 dB), 2 (shallow: no

@@ -27,7 +27,9 @@
 //! In every class: sample rate 40, 48 or 96 kHz; UUV speed 0–2 m/s on a
 //! random horizontal course; 10 % of pings dropped (their windows are
 //! noise-only: any fix there is a false fix); the pulse a 1 ms 10 kHz tone
-//! whose shape is drawn from the family ([`PulseShape`]).
+//! whose shape is drawn from the family ([`PulseShape`]: rectangular 20 %,
+//! raised-cosine edges 25–300 µs 40 %, resonant transducer Q 3–15 40 %).
+//! The core is told the true shape (`SynthConfig::ranging_config`).
 
 use super::clicks::ShrimpConfig;
 use super::config::{Bottom, Dropouts, Multipath, SignalLevel, SynthConfig, SynthError};
@@ -53,6 +55,10 @@ pub mod space {
     pub const EDGE_S: [f64; 2] = [25e-6, 300e-6];
     /// Probability of the rectangular envelope (the project's default pulse).
     pub const RECT_PROBABILITY: f64 = 0.2;
+    /// Probability of the resonant transducer (else raised-cosine edges).
+    pub const RESONATOR_PROBABILITY: f64 = 0.4;
+    /// Quality factor of the resonant transducer (issue 8 item 1: Q 3–15).
+    pub const RESONATOR_Q: [f64; 2] = [3.0, 15.0];
     /// Surface reflection coefficient (a pressure-release surface inverts).
     pub const SURFACE_COEFFICIENT: [f64; 2] = [-1.0, -0.8];
     /// Bottom reflection coefficient (sand to mud).
@@ -153,6 +159,12 @@ pub enum PulseShape {
         /// Edge length, s.
         edge_s: f64,
     },
+    /// The tone through a second-order band-pass transducer of quality `q`
+    /// (`Envelope::Resonator`: rise `1 − e^(−t/τ)`, ringing after).
+    Resonator {
+        /// Quality factor.
+        q: f64,
+    },
 }
 
 impl PulseShape {
@@ -161,6 +173,9 @@ impl PulseShape {
         match self {
             PulseShape::Rect => Waveform::default(),
             PulseShape::Cosine { edge_s } => Waveform::default().with_ramps(edge_s),
+            PulseShape::Resonator { q } => {
+                Waveform::default().with_envelope(crate::waveform::Envelope::Resonator { q })
+            }
         }
     }
 
@@ -169,6 +184,7 @@ impl PulseShape {
         match self {
             PulseShape::Rect => "rect".into(),
             PulseShape::Cosine { edge_s } => format!("cos {:.0} us", edge_s * 1e6),
+            PulseShape::Resonator { q } => format!("resonator Q {q:.1}"),
         }
     }
 }
@@ -220,8 +236,13 @@ impl SweepScenario {
         let mut rng = Rng::derive(sweep_seed, DRAW_STREAM.wrapping_add(index));
         let synth_seed = rng.next_u64();
         let fs = space::SAMPLE_RATES_HZ[(rng.uniform() * 3.0).min(2.0) as usize];
-        let shape = if rng.chance(space::RECT_PROBABILITY) {
+        let u = rng.uniform();
+        let shape = if u < space::RECT_PROBABILITY {
             PulseShape::Rect
+        } else if u < space::RECT_PROBABILITY + space::RESONATOR_PROBABILITY {
+            PulseShape::Resonator {
+                q: uniform(&mut rng, space::RESONATOR_Q),
+            }
         } else {
             PulseShape::Cosine {
                 edge_s: uniform(&mut rng, space::EDGE_S),
