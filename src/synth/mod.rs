@@ -28,6 +28,8 @@ pub mod propagation;
 pub mod render;
 pub mod scenario;
 pub mod trial;
+pub mod shuttle;
+pub mod sweep;
 
 pub use capture::{frames_for, truth_for, CaptureSynth};
 pub use clicks::ShrimpConfig;
