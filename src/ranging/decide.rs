@@ -56,6 +56,17 @@ const BURST_RING: usize = 64;
 /// Shortest echo delay of the two-path model, samples (grid and refinement).
 const MIN_ECHO_DELAY_SAMPLES: f64 = 2.0;
 
+/// Least share of the coarse detection's amplitude the direct path of an
+/// accepted two-path fit carries. An echo of a near-cancelling pair carries
+/// at most the direct path's amplitude (|reflection coefficient| ≤ 1, and
+/// its longer path is weaker), and where they overlap the pair's sum is at
+/// most twice the direct path: a coarse peak that is ≥ 5× the direct path
+/// is something else (a click or burst the "direct path" only touches).
+/// Kept from the code before (`0.2·a_coarse`): 1/5 allows two near-equal
+/// paths adding in phase (2×) with a factor 2.5 for the coarse peak's noise
+/// and the matched filter's mismatch to the sum.
+const DIRECT_SHARE: f64 = 0.2;
+
 /// Residual margin, in units of σ², within which two-path grid pairs count
 /// as tied (a likelihood ratio of e^-4.5).
 const GRID_TIE: f64 = 9.0;
@@ -81,6 +92,20 @@ fn chi2_upper(n: f64) -> f64 {
     let n = n.max(1.0);
     let h = 2.0 / (9.0 * n);
     n * (1.0 - h + SHAPE_Z * h.sqrt()).powi(3)
+}
+
+/// Whether the two-path grid's best direct start `r1` lies inside the
+/// searched starts `lo1 ..`: on the earliest start the residual may still
+/// fall further before it (the onset the grid was centred on was late, e.g.
+/// on the edge where an echo re-emerges after cancelling the direct path's
+/// middle), so the start is not located and the fit is not accepted (the
+/// caller retries from the first significant leading edge). Measured on
+/// the shallow-water draws of `tests/ranging_scenarios.rs` (seed 1004): a
+/// direct path put 3.5 samples late on the grid's first start, accepted
+/// with a residual of 385 σ² over 57 degrees of freedom, within the 5 %
+/// shape tolerance.
+fn start_bracketed(r1: i64, lo1: i64) -> bool {
+    r1 > lo1
 }
 
 /// Gram–Schmidt of the nuisance basis over `len` samples.
@@ -908,50 +933,70 @@ impl Decider {
         best.0
     }
 
-    /// The leading-edge onset: integer lag in `[lo, hi]` maximising the
-    /// energy the pulse's first `lead_len` samples explain minus the energy
-    /// in the guard before it.
+    /// The leading-edge score of a direct path starting at integer lag `t`
+    /// of the loaded region (which starts at absolute `base`): the energy
+    /// the pulse's first `lead_len` samples explain (a complex amplitude
+    /// fitted to them) minus the energy in the `lead_g` guard before it.
+    /// In noise alone its explained part is σ²·χ²(2).
+    fn onset_score(&self, base: i64, t: i64) -> f64 {
+        let off = t - base;
+        let (mut suu, mut suv, mut svv, mut suy, mut svy, mut eg) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in 0..self.lead_len {
+            let m = (off + i) as usize;
+            if m >= self.y.len() {
+                break;
+            }
+            let (u, vv) = (self.hu[i as usize], self.hv[i as usize]);
+            let yw = self.y[m];
+            let wt = self.w[m];
+            suu += wt * u * u;
+            suv += wt * u * vv;
+            svv += wt * vv * vv;
+            suy += wt * u * yw;
+            svy += wt * vv * yw;
+        }
+        for i in 1..=self.lead_g {
+            let m = off - i;
+            if m >= 0 && (m as usize) < self.y.len() {
+                let m = m as usize;
+                eg += self.w[m] * self.y[m] * self.y[m];
+            }
+        }
+        let det = suu * svv - suv * suv;
+        let proj = if det > 1e-12 * (suu + svv) * (suu + svv) {
+            (svv * suy * suy - 2.0 * suv * suy * svy + suu * svy * svy) / det
+        } else if suu + svv > 0.0 {
+            (suy + svy).powi(2) / (suu + svv)
+        } else {
+            0.0
+        };
+        proj - eg
+    }
+
+    /// The leading-edge onset: integer lag in `[lo, hi]` maximising
+    /// [`Decider::onset_score`].
     fn onset_lag(&self, base: i64, lo: i64, hi: i64) -> i64 {
         let mut best = (lo, f64::NEG_INFINITY);
         for t in lo..=hi {
-            let off = t - base;
-            let (mut suu, mut suv, mut svv, mut suy, mut svy, mut eg) =
-                (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-            for i in 0..self.lead_len {
-                let m = (off + i) as usize;
-                if m >= self.y.len() {
-                    break;
-                }
-                let (u, vv) = (self.hu[i as usize], self.hv[i as usize]);
-                let yw = self.y[m];
-                let wt = self.w[m];
-                suu += wt * u * u;
-                suv += wt * u * vv;
-                svv += wt * vv * vv;
-                suy += wt * u * yw;
-                svy += wt * vv * yw;
-            }
-            for i in 1..=self.lead_g {
-                let m = off - i;
-                if m >= 0 && (m as usize) < self.y.len() {
-                    let m = m as usize;
-                    eg += self.w[m] * self.y[m] * self.y[m];
-                }
-            }
-            let det = suu * svv - suv * suv;
-            let proj = if det > 1e-12 * (suu + svv) * (suu + svv) {
-                (svv * suy * suy - 2.0 * suv * suy * svy + suu * svy * svy) / det
-            } else if suu + svv > 0.0 {
-                (suy + svy).powi(2) / (suu + svv)
-            } else {
-                0.0
-            };
-            let j = proj - eg;
+            let j = self.onset_score(base, t);
             if j > best.1 {
                 best = (t, j);
             }
         }
         best.0
+    }
+
+    /// The FIRST lag in `[lo, hi]` whose leading-edge score is significant:
+    /// above the noise's χ²(2) `SHAPE_Z` quantile plus the guard's expected
+    /// noise energy (`lead_g`·σ²). An echo that cancels the direct path's
+    /// middle and re-emerges after it leaves a second leading edge as
+    /// strong as the direct one, where [`Decider::onset_lag`]'s maximum can
+    /// sit; the first significant lag is at most `lead_len − 1` samples
+    /// before the true start (its window then holds one pulse sample), so a
+    /// grid over ±`lead_len` around it holds the start.
+    fn first_onset_lag(&self, base: i64, lo: i64, hi: i64, sigma2: f64) -> Option<i64> {
+        let thr = sigma2 * (chi2_upper(2.0) + self.lead_g as f64);
+        (lo..=hi).find(|&t| self.onset_score(base, t) > thr)
     }
 
     /// Fits one candidate near raw lag `cq`.
@@ -993,14 +1038,16 @@ impl Decider {
             // few samples late, within the shape tolerance: when the single
             // path leaves more than noise, the two-path model decides.
             if self.overlap_suspected(&acc, sigma2) {
-                let t1 = self.onset_lag(base, cq - self.ds - 2 * s, cq + self.ds + 2 * s);
-                if let Some(two) = self
-                    .double(base, t1, sigma2, false, impulses > 0, Some(acc.tau))
-                    .filter(|d| {
-                        self.effective_amp(&d.fit) >= 0.5 * a_coarse
-                            && d.fit.amp[0] >= 0.2 * a_coarse
-                    })
-                {
+                let (lo, hi) = (cq - self.ds - 2 * s, cq + self.ds + 2 * s);
+                if let Some(two) = self.two_path_from_onsets(
+                    base,
+                    (lo, hi),
+                    sigma2,
+                    false,
+                    impulses > 0,
+                    Some(acc.tau),
+                    a_coarse,
+                ) {
                     return Some(two);
                 }
             }
@@ -1012,12 +1059,63 @@ impl Decider {
         if !self.two_path || self.confirming {
             return None;
         }
-        // 2. Direct path overlapped by an echo: onset, then a two-path fit.
-        let t1 = self.onset_lag(base, cq - self.ds - 2 * s, cq + self.ds + 2 * s);
-        self.double(base, t1, sigma2, clipped_any, impulses > 0, None)
-            .filter(|acc| {
-                self.effective_amp(&acc.fit) >= 0.5 * a_coarse && acc.fit.amp[0] >= 0.2 * a_coarse
-            })
+        // 2. Direct path overlapped by an echo.
+        let (lo, hi) = (cq - self.ds - 2 * s, cq + self.ds + 2 * s);
+        self.two_path_from_onsets(
+            base,
+            (lo, hi),
+            sigma2,
+            clipped_any,
+            impulses > 0,
+            None,
+            a_coarse,
+        )
+    }
+
+    /// The two-path fit (see [`Decider::double`]) from the strongest
+    /// leading edge in `lags` and, failing that, from the first significant
+    /// one (an echo that re-emerges after cancelling the direct path's
+    /// middle has an edge as strong as the direct path's; the grid around
+    /// the later one then does not bracket the start). The fit must carry
+    /// the candidate's coarse energy: its paths' effective amplitude at
+    /// least half `a_coarse` (a click whose samples were masked leaves
+    /// less), its direct path at least `DIRECT_SHARE` of it.
+    #[allow(clippy::too_many_arguments)]
+    fn two_path_from_onsets(
+        &mut self,
+        base: i64,
+        lags: (i64, i64),
+        sigma2: f64,
+        clipped: bool,
+        impulses: bool,
+        versus: Option<f64>,
+        a_coarse: f64,
+    ) -> Option<Accepted> {
+        let carries = |d: &Self, acc: &Accepted| {
+            d.effective_amp(&acc.fit) >= 0.5 * a_coarse && acc.fit.amp[0] >= DIRECT_SHARE * a_coarse
+        };
+        let t1 = self.onset_lag(base, lags.0, lags.1);
+        if let Some(acc) = self
+            .double(base, t1, sigma2, clipped, impulses, versus)
+            .filter(|acc| carries(self, acc))
+        {
+            return Some(acc);
+        }
+        let first = self.first_onset_lag(base, lags.0, lags.1, sigma2)?;
+        if (first - t1).abs() <= self.lead_len {
+            return None;
+        }
+        // The start lies in `[first, first + lead_len)`: centre the grid
+        // (± `lead_len`) on that span.
+        self.double(
+            base,
+            first + self.lead_len / 2,
+            sigma2,
+            clipped,
+            impulses,
+            versus,
+        )
+        .filter(|acc| carries(self, acc))
     }
 
     fn single(
@@ -1116,7 +1214,11 @@ impl Decider {
         // coordinate search (delay, then start, then delay) starting from a
         // late onset stops in a local minimum a few samples late when the
         // echo nearly cancels or doubles the direct path.
-        let best = self.joint_grid(a, b, r0 - self.lead_len, r0 + self.lead_len, sigma2);
+        let lo1 = (r0 - self.lead_len).max(0);
+        let best = self.joint_grid(a, b, lo1, r0 + self.lead_len, sigma2);
+        if !start_bracketed(best.0, lo1) {
+            return None;
+        }
         let best = (best.0 as f64, best.1 as f64, best.2);
         if !best.2.is_finite() {
             return None;

@@ -29,9 +29,11 @@ const CLICK_DECAYS: f64 = 12.0;
 pub struct ShrimpConfig {
     /// Mean click rate, clicks per second (Poisson).
     pub rate_per_s: f64,
-    /// Peak amplitude at the array centre, full-scale units: drawn
-    /// log-uniformly in `[min, max]`.
+    /// Peak amplitude at the array centre, full-scale units, in `[min, max]`,
+    /// drawn by `peak_law`.
     pub peak_fs: [f64; 2],
+    /// How the peak amplitudes are distributed in `peak_fs`.
+    pub peak_law: PeakLaw,
     /// Decay constant τ, s, uniform in `[min, max]`.
     pub decay_s: [f64; 2],
     /// Horizontal distance of the shrimp from the buoy, m, uniform in `[min, max]`.
@@ -48,6 +50,32 @@ impl Default for ShrimpConfig {
             decay_s: [10e-6, 40e-6],
             distance_m: [5.0, 80.0],
             depth_m: [8.0, 12.0],
+            peak_law: PeakLaw::LogUniform,
+        }
+    }
+}
+
+/// The distribution of the clicks' peak amplitudes over `peak_fs = [min, max]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PeakLaw {
+    /// Log-uniform in `[min, max]`.
+    LogUniform,
+    /// Pareto with scale `min` and tail index `alpha`,
+    /// `P(peak > x) = (min/x)^alpha`, truncated at `max` (a draw above it
+    /// is set to `max`: the loudest snaps saturate the converter anyway).
+    /// Snapping-shrimp noise is heavy-tailed: α ≈ 1–1.5 (issue 8 uses 1.2).
+    Pareto {
+        /// Tail index, > 0.
+        alpha: f64,
+    },
+}
+
+impl PeakLaw {
+    /// A peak amplitude in `[lo, hi]` from the uniform draw `u ∈ [0, 1)`.
+    fn draw(self, u: f64, lo: f64, hi: f64) -> f64 {
+        match self {
+            PeakLaw::LogUniform => (lo.ln() + u * (hi.ln() - lo.ln())).exp(),
+            PeakLaw::Pareto { alpha } => (lo * (1.0 - u).powf(-1.0 / alpha)).min(hi),
         }
     }
 }
@@ -63,6 +91,11 @@ impl ShrimpConfig {
         }
         if !(range_ok(self.peak_fs, 0.0) && self.peak_fs[0] > 0.0) {
             return Some(("shrimp.peak_fs", self.peak_fs[0]));
+        }
+        if let PeakLaw::Pareto { alpha } = self.peak_law {
+            if !(alpha.is_finite() && alpha > 0.0) {
+                return Some(("shrimp.peak_law.alpha", alpha));
+            }
         }
         if !(range_ok(self.decay_s, 0.0) && self.decay_s[0] > 0.0 && self.decay_s[1] <= 1e-3) {
             return Some(("shrimp.decay_s", self.decay_s[0]));
@@ -181,7 +214,7 @@ impl ShrimpClicks {
         let bearing = r.uniform_in(0.0, 2.0 * PI);
         let horiz = r.uniform_in(c.distance_m[0], c.distance_m[1]);
         let depth = r.uniform_in(c.depth_m[0], c.depth_m[1]);
-        let peak = (r.uniform_in(c.peak_fs[0].ln(), c.peak_fs[1].ln())).exp();
+        let peak = c.peak_law.draw(r.uniform(), c.peak_fs[0], c.peak_fs[1]);
         let decay_s = r.uniform_in(c.decay_s[0], c.decay_s[1]);
         let ring_hz = r.uniform_in(2_000.0, 15_000.0);
         let phase_rad = r.uniform_in(0.0, 2.0 * PI);
@@ -272,6 +305,20 @@ mod tests {
             .flat_map(|s| s.iter())
             .fold(0f32, |m, &x| m.max(x.abs()));
         assert!(peak > 0.3, "{peak}");
+    }
+
+    #[test]
+    fn pareto_peaks_have_the_stated_tail() {
+        // P(peak > x) = (min/x)^α: with α = 1.2, min = 0.01, a tenth of the
+        // draws exceed 0.01 · 10^(1/1.2) = 0.068, a hundredth 0.464.
+        let law = PeakLaw::Pareto { alpha: 1.2 };
+        let mut rng = Rng::new(9);
+        let n = 100_000;
+        let draws: Vec<f64> = (0..n).map(|_| law.draw(rng.uniform(), 0.01, 4.0)).collect();
+        let above = |x: f64| draws.iter().filter(|&&d| d > x).count() as f64 / n as f64;
+        assert!((above(0.0681) - 0.1).abs() < 0.005, "{}", above(0.0681));
+        assert!((above(0.464) - 0.01).abs() < 0.0015, "{}", above(0.464));
+        assert!(draws.iter().all(|&d| (0.01..=4.0).contains(&d)));
     }
 
     #[test]

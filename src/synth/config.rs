@@ -477,6 +477,14 @@ impl SynthConfig {
                 s.tonal_amplitude_fs,
                 "finite and >= 0",
             )?;
+            if let Some(f) = s.blade_rate_hz {
+                check(
+                    f.is_finite() && f > 0.0 && f * (s.tonal_count as f64) < 0.45 * fs,
+                    "ship.blade_rate_hz",
+                    f,
+                    "positive, its highest harmonic below 0.45 x the sample rate",
+                )?;
+            }
         }
         if let Some(s) = &self.shrimp {
             if let Some((field, value)) = s.invalid_field() {

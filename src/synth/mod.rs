@@ -29,7 +29,7 @@ pub mod render;
 pub mod scenario;
 
 pub use capture::{frames_for, truth_for, CaptureSynth};
-pub use clicks::ShrimpConfig;
+pub use clicks::{PeakLaw, ShrimpConfig};
 pub use config::{Bottom, Dropouts, Multipath, SignalLevel, SynthConfig, SynthError};
 pub use noise::{ShipNoiseConfig, WhiteNoise};
 pub use ping::{Burst, BurstTruth, ChannelTruth, PingPlan, PingTruth};

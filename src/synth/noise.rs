@@ -77,6 +77,10 @@ pub struct ShipNoiseConfig {
     pub max_tonal_hz: f64,
     /// Amplitude of each tonal, full-scale units (peak).
     pub tonal_amplitude_fs: f64,
+    /// Propeller blade rate, Hz: when given, the tonals are its harmonics
+    /// `k · blade_rate_hz`, k = 1 ..= `tonal_count` (a propeller's line
+    /// spectrum), instead of frequencies drawn in `[50 Hz, max_tonal_hz)`.
+    pub blade_rate_hz: Option<f64>,
 }
 
 impl Default for ShipNoiseConfig {
@@ -87,6 +91,7 @@ impl Default for ShipNoiseConfig {
             tonal_count: 4,
             max_tonal_hz: 1800.0,
             tonal_amplitude_fs: 0.03,
+            blade_rate_hz: None,
         }
     }
 }
@@ -186,9 +191,10 @@ impl ShipNoise {
             phase_rad: 0.0,
         }; MAX_TONALS];
         let tonal_count = config.tonal_count.min(MAX_TONALS);
-        for t in tonals.iter_mut().take(tonal_count) {
+        for (k, t) in tonals.iter_mut().take(tonal_count).enumerate() {
+            let drawn = rng.uniform_in(50.0, config.max_tonal_hz.max(50.0));
             *t = Tonal {
-                hz: rng.uniform_in(50.0, config.max_tonal_hz.max(50.0)),
+                hz: config.blade_rate_hz.map_or(drawn, |f| f * (k + 1) as f64),
                 amplitude_fs: config.tonal_amplitude_fs,
                 phase_rad: rng.uniform_in(0.0, 2.0 * PI),
             };
