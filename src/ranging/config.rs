@@ -54,8 +54,14 @@ pub struct DetectionConfig {
     /// After an arrival at `τ` in window k, arrivals earlier than
     /// `τ + pulse + echo_guard_s` in window k+1 are late echoes of ping k, s.
     pub echo_guard_s: f64,
-    /// |sample| at or above this (full-scale units) counts as clipped and is
-    /// left out of the fit.
+    /// |sample| at or above this (full-scale units) counts as clipped: the
+    /// arrival is flagged `Clipped`, the shape tolerance grows to cover a
+    /// saturated tone's mismatch, and noise segments holding one are not
+    /// used for the noise estimate. Clipped samples STAY in the fit: under
+    /// the censored-data model a saturated sample still says |s| ≥ clip,
+    /// and a linear fit that keeps them reaches the censored-data bound
+    /// (`crb::clipped_range_std_m`; leaving them out lost fixes and measured
+    /// 1.5–2× its RMSE, `docs/ranging.md`).
     pub clip_level: f32,
     /// An arrival with an SNR below this is flagged `Marginal`, dB.
     pub marginal_snr_db: f32,

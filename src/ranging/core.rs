@@ -232,7 +232,9 @@ impl RangingCore {
     }
 
     /// Interleaved f32 A,B,C,A,B,C…; any length (a partial frame is carried
-    /// to the next call).
+    /// to the next call). Never fails: every length and every sample value
+    /// is accepted (the `Result` matches the planar pushes, which reject
+    /// channels of unequal length).
     pub fn push_interleaved_f32(
         &mut self,
         samples: &[f32],
@@ -243,7 +245,7 @@ impl RangingCore {
     }
 
     /// Interleaved i16 A,B,C,A,B,C…; any length (a partial frame is carried
-    /// to the next call).
+    /// to the next call). Never fails (see [`RangingCore::push_interleaved_f32`]).
     pub fn push_interleaved_i16(
         &mut self,
         samples: &[i16],

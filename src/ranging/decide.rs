@@ -56,6 +56,54 @@ const BURST_RING: usize = 64;
 /// Shortest echo delay of the two-path model, samples (grid and refinement).
 const MIN_ECHO_DELAY_SAMPLES: f64 = 2.0;
 
+/// Carrier phase of the unit pulse whose coarse output calibrates the
+/// coarse amplitude (any phase: the coarse power is phase-invariant).
+const UNIT_PHASE_RAD: f64 = 0.3;
+
+/// A sample more than this many times the 75th percentile of |y| over the
+/// candidate is an impulse: over a region the pulse fills, that percentile
+/// of a tone is A·sin(3π/8) ≈ 0.92·A; no sample of one path exceeds A, of
+/// two adding 2A ≈ 2.2× the percentile, so 4× leaves room for a region the
+/// pulse fills only in part.
+const IMPULSE_OVER_Q75: f64 = 4.0;
+
+/// ... and more than this many times the amplitude the detection implies:
+/// two paths adding in phase reach 2× it; the factor 1.5 more covers the
+/// coarse amplitude's own error at the detection threshold (13 dB: the
+/// noise moves the coarse amplitude by about 1/√(2·20) ≈ 16 % rms, so 1.5×
+/// is > 6σ of it).
+const PATHS_PEAK_MAX: f64 = 3.0;
+
+/// Shape tolerance (share of the fitted energy) when the fit region holds
+/// clipped samples: a tone saturated at 1/r of its peak leaves, after the
+/// best linear fit of the tone, a residual of 2.4 / 5.4 / 9.8 / 12.6 % of
+/// the fitted energy at r = 1.5 / 2 / 3 / 4 (the range goes to
+/// 4× full scale); 0.3 is more than twice the 4× figure, for the edges and
+/// the nuisance terms the clipped part also leaks into.
+const CLIPPED_SHAPE_TOLERANCE: f64 = 0.3;
+
+/// The guards may hold this share of the shape tolerance's energy beyond
+/// their noise quantile (1 % at the default 5 %: 0.05 % of the pulse
+/// energy, the ramp-shape mismatch a guard sample next to the pulse sees).
+const GUARD_SHARE_OF_TOLERANCE: f64 = 0.01;
+
+/// The quarter test's allowance beyond its χ²(8) quantile: half the shape
+/// tolerance (per-quarter amplitudes can take up at most the whole
+/// mismatch, which the total residual test already bounds by `tol`).
+const QUARTER_SHARE_OF_TOLERANCE: f64 = 0.5;
+
+/// Most onsets of carrier energy verified by fits per earlier-onset search
+/// (each costs a single-path and up to two two-path fits; a direct path
+/// nearly cancelled by its echo gives one or two, clicks the rest).
+const MAX_ONSET_TRIES: usize = 4;
+
+/// Least share of the coarse detection's amplitude the fitted paths carry
+/// (effective amplitude): at the 13 dB threshold the coarse amplitude's
+/// noise is ≈ 16 % rms, so a fit explaining the candidate's pulse keeps
+/// far more than half; a click whose samples were masked, or a burst the
+/// model fits poorly, keeps less.
+const FIT_COARSE_SHARE: f64 = 0.5;
+
 /// Least share of the coarse detection's amplitude the direct path of an
 /// accepted two-path fit carries. An echo of a near-cancelling pair carries
 /// at most the direct path's amplitude (|reflection coefficient| ≤ 1, and
@@ -79,19 +127,67 @@ const GRID_TIE: f64 = 9.0;
 const LR_MARGIN: f64 = 48.0;
 
 /// Standard-normal quantile of the shape checks' false-rejection rate
-/// (1e-5 per check: a true pulse fails one of the three noise tests about
-/// once in 30 000 fits).
+/// (1e-4 per check: a true pulse fails one of the three noise tests about
+/// once in 3 000 fits).
 const SHAPE_Z: f64 = 3.719;
 
 /// Upper `SHAPE_Z` quantile of a χ² with `n` degrees of freedom
-/// (Wilson–Hilferty; within 1 % for n ≥ 3). A residual of `n` noise
-/// samples exceeds `σ²·chi2_upper(n)` with probability 1e-5. (A normal
+/// (Wilson–Hilferty; within 1.5 % for n ≥ 3). A residual of `n` noise
+/// samples exceeds `σ²·chi2_upper(n)` with probability 1e-4. (A normal
 /// approximation, `n + 4·√(2n)`, rejected 0.2 % of true pulses in the
 /// 10-sample guards.)
 fn chi2_upper(n: f64) -> f64 {
     let n = n.max(1.0);
     let h = 2.0 / (9.0 * n);
     n * (1.0 - h + SHAPE_Z * h.sqrt()).powi(3)
+}
+
+/// Rule "explained down to the noise": the residual `rss` of a fit with
+/// `dof` degrees of freedom is within the noise's χ²(dof) 1e-4 quantile
+/// (σ²·`chi2_upper`) plus `allowance` (the shape tolerance × the fitted
+/// energy: the template's mismatch to a real pulse). A 0.2–0.6 ms burst
+/// leaves ≥ 40 % of its energy unexplained, a click almost all of it.
+fn residual_within_noise(rss: f64, dof: f64, sigma2: f64, allowance: f64) -> bool {
+    rss <= sigma2 * chi2_upper(dof) + allowance
+}
+
+/// Rule "silent guards": the residual energy `e` over the `n` guard
+/// samples before the first path (or after the last) is within their
+/// noise's χ²(n) 1e-4 quantile plus `allowance`. A burst longer than the
+/// modelled paths (2–10 ms interferers) leaves its energy there. No guard
+/// samples: nothing to test.
+fn guard_quiet(e: f64, n: f64, sigma2: f64, allowance: f64) -> bool {
+    n < 1.0 || e <= sigma2 * chi2_upper(n) + allowance
+}
+
+/// Rule "a pulse is not a click": of the energy the fitted paths explain
+/// (`explained`), at most `MAX_BURST_SHARE` may sit in the densest
+/// `BURST_S` stretch (`densest`). A pulse's energy is spread over its
+/// length (over both edges when an echo cancels its middle: each edge
+/// holds at most the edge's share, ≤ ½ of what the pair explains), a
+/// broadband click's (snapping shrimp, ≤ 0.1 ms) sits in one stretch, and
+/// two near-cancelling paths can fit a click with their edges.
+fn energy_spread_like_a_pulse(explained: f64, densest: f64) -> bool {
+    explained.is_finite() && explained > 0.0 && densest <= MAX_BURST_SHARE * explained
+}
+
+/// Rule "one complex amplitude": `q[j]` holds the normal equations
+/// `[Σu², Σuv, Σv², Σu·r, Σv·r]` of the residual `r` on the path basis over
+/// quarter `j` of a single path. The drop in residual that a separate
+/// complex amplitude per quarter would give is χ²(8)-distributed under a
+/// true pulse; above its 1e-4 quantile plus `allowance` the candidate is a
+/// shorter burst, another carrier (±3 %) or a transient.
+fn amplitude_constant_over_quarters(q: &[[f64; 5]; 4], sigma2: f64, allowance: f64) -> bool {
+    let mut gain = 0.0;
+    for g in q {
+        let det = g[0] * g[2] - g[1] * g[1];
+        // A quarter without samples (masked) or with a singular basis
+        // has no amplitude of its own to test.
+        if det > 1e-12 * (g[0] + g[2]).powi(2) && det > 0.0 {
+            gain += (g[2] * g[3] * g[3] - 2.0 * g[1] * g[3] * g[4] + g[0] * g[4] * g[4]) / det;
+        }
+    }
+    gain <= sigma2 * chi2_upper(8.0) + allowance
 }
 
 /// Whether the two-path grid's best direct start `r1` lies inside the
@@ -202,11 +298,6 @@ pub(crate) struct Decider {
     thr_ratio: f64,
     /// Candidate threshold inside a band the other channels point to.
     confirm_ratio: f64,
-    /// The threshold ratio of the decision in progress (`thr_ratio` or
-    /// `confirm_ratio`).
-    active_ratio: f64,
-    /// The decision in progress confirms inside a band.
-    confirming: bool,
     tol: f64,
     max_candidates: usize,
     clip: f32,
@@ -256,6 +347,28 @@ pub(crate) struct Decider {
 /// `Σuy`, `Σvy`, then `Σu·T_k`, `Σv·T_k` of the nuisance terms.
 const GRID_SUMS: usize = 5 + 2 * TREND_TERMS;
 
+/// How a decision is made. It is an argument of every step of the
+/// decision, never state of the decider.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Mode {
+    /// A search of the window (or of a band the consistency check allows)
+    /// at `threshold_db`.
+    Search,
+    /// A confirmation inside a band the other channels (or their combined
+    /// statistic) point to, at `confirm_threshold_db`: single-path fits
+    /// only, and what it finds is flagged `Marginal`.
+    Confirm,
+}
+
+/// Share of the detection threshold a fit found by a search must explain
+/// on its own: the coarse peak that raised the candidate carried the
+/// threshold, and a pulse whose fit explains half of it (−3 dB) still
+/// stands out of the window's noise (a noise peak that crossed the
+/// threshold is left with about the noise's own χ²(2) energy). A
+/// confirmation must explain the whole confirm threshold: the band's other
+/// lags are noise it competed with.
+const SEARCH_EVIDENCE_SHARE: f64 = 0.5;
+
 /// A fitted candidate.
 struct Accepted {
     tau: f64,
@@ -286,7 +399,7 @@ impl Decider {
         let region_cap = (pre_raw + post_raw + 3 * ds + 64) as usize;
         let model_omega = model.omega;
         let unit: Vec<f32> = (0..coarse.span() + 8)
-            .map(|i| config.waveform.value_at(i as f64 / fs, 0.3) as f32)
+            .map(|i| config.waveform.value_at(i as f64 / fs, UNIT_PHASE_RAD) as f32)
             .collect();
         let unit_coarse = coarse.naive(&unit, 0, 0).max(1e-30);
         Decider {
@@ -303,8 +416,6 @@ impl Decider {
             burst_len: ((BURST_S * fs).ceil() as usize).clamp(2, BURST_RING),
             thr_ratio: 10f64.powf(d.threshold_db as f64 / 10.0),
             confirm_ratio: 10f64.powf(d.confirm_threshold_db as f64 / 10.0),
-            active_ratio: 10f64.powf(d.threshold_db as f64 / 10.0),
-            confirming: false,
             tol: d.shape_tolerance as f64,
             max_candidates: d.max_candidates,
             clip: d.clip_level,
@@ -348,6 +459,14 @@ impl Decider {
                 q + (w.n1.rem_euclid(self.step) != 0) as i64
             },
         )
+    }
+
+    /// The candidate threshold (coarse power over its noise mean) of `mode`.
+    fn ratio(&self, mode: Mode) -> f64 {
+        match mode {
+            Mode::Search => self.thr_ratio,
+            Mode::Confirm => self.confirm_ratio,
+        }
     }
 
     /// Decimation of the coarse outputs, samples per coarse lag.
@@ -474,7 +593,8 @@ impl Decider {
         let (_, q75, _) = self.absy.select_nth_unstable_by(k, |x, y| x.total_cmp(y));
         // (When an echo cancels most of the pulse the percentile is small:
         // the amplitude floor keeps the uncancelled samples.)
-        let limit = f64::max(4.0 * *q75, 3.0 * pulse_amp) + self.outlier_k * sigma;
+        let limit =
+            f64::max(IMPULSE_OVER_Q75 * *q75, PATHS_PEAK_MAX * pulse_amp) + self.outlier_k * sigma;
         let mut masked = 0;
         for m in 0..self.y.len() {
             if self.w[m] > 0.0 && self.y[m].abs() > limit {
@@ -510,9 +630,12 @@ impl Decider {
         if !f.rss.is_finite() {
             return false;
         }
-        let tol = if clipped { self.tol.max(0.3) } else { self.tol };
-        let dof = f.dof;
-        if f.rss > sigma2 * chi2_upper(dof) + tol * f.path_energy {
+        let tol = if clipped {
+            self.tol.max(CLIPPED_SHAPE_TOLERANCE)
+        } else {
+            self.tol
+        };
+        if !residual_within_noise(f.rss, f.dof, sigma2, tol * f.path_energy) {
             return false;
         }
 
@@ -570,34 +693,21 @@ impl Decider {
                 q[j][4] += w * v0 * r;
             }
         }
-        let quiet = |e: f64, n: f64| {
-            n < 1.0 || e <= sigma2 * chi2_upper(n) + 0.01 * tol / self.tol.max(1e-6) * f.path_energy
-        };
-        if !quiet(lead_e, lead_n) || !quiet(trail_e, trail_n) {
+        let guard_allowance = GUARD_SHARE_OF_TOLERANCE * tol / self.tol.max(1e-6) * f.path_energy;
+        if !guard_quiet(lead_e, lead_n, sigma2, guard_allowance)
+            || !guard_quiet(trail_e, trail_n, sigma2, guard_allowance)
+        {
             return false;
         }
-        // A pulse's energy is spread over its length (over its edges when
-        // a direct path and its echo cancel); a broadband click's sits in
-        // ≤ 0.1 ms. If one `burst_len` stretch accounts for most of what the
-        // paths explain, the fit is explaining a click, not this pulse.
-        if explained.is_nan() || explained <= 0.0 || densest > MAX_BURST_SHARE * explained {
+        if !energy_spread_like_a_pulse(explained, densest) {
             return false;
         }
-        if taus.len() == 1 {
-            let mut gain = 0.0;
-            for g in &q {
-                let det = g[0] * g[2] - g[1] * g[1];
-                if det > 1e-12 * (g[0] + g[2]).powi(2) && det > 0.0 {
-                    gain +=
-                        (g[2] * g[3] * g[3] - 2.0 * g[1] * g[3] * g[4] + g[0] * g[4] * g[4]) / det;
-                }
-            }
-            // About χ² with 8 degrees of freedom under a true pulse.
-            if gain > sigma2 * chi2_upper(8.0) + 0.5 * tol * f.path_energy {
-                return false;
-            }
-        }
-        true
+        taus.len() != 1
+            || amplitude_constant_over_quarters(
+                &q,
+                sigma2,
+                QUARTER_SHARE_OF_TOLERANCE * tol * f.path_energy,
+            )
     }
 
     /// Path basis `(u, v)` at region index `m`, `x` samples after the path start.
@@ -623,10 +733,13 @@ impl Decider {
     /// A candidate found on its own must explain half the detection
     /// threshold; one confirmed inside a band the whole confirm threshold
     /// (the band's other lags are noise it competed with).
-    fn strong_enough(&self, amp: f64, sigma2: f64) -> bool {
+    fn strong_enough(&self, amp: f64, sigma2: f64, mode: Mode) -> bool {
         let snr = amp * amp / (2.0 * sigma2);
-        let share = if self.confirming { 1.0 } else { 0.5 };
-        snr * self.model.len_samples / 2.0 >= share * self.active_ratio
+        let share = match mode {
+            Mode::Search => SEARCH_EVIDENCE_SHARE,
+            Mode::Confirm => 1.0,
+        };
+        snr * self.model.len_samples / 2.0 >= share * self.ratio(mode)
     }
 
     /// The pulse energy over the noise variance per sample of an arrival
@@ -679,14 +792,9 @@ impl Decider {
         if qb <= qa {
             return None;
         }
-        self.active_ratio = if confirm {
-            self.confirm_ratio
-        } else {
-            self.thr_ratio
-        };
-        self.confirming = confirm;
+        let mode = if confirm { Mode::Confirm } else { Mode::Search };
         let noise = self.coarse_noise(v, qa, qb);
-        let thr = noise * self.active_ratio;
+        let thr = noise * self.ratio(mode);
         // The raw-sample noise is only needed once a candidate exists.
         let mut sigma2 = f64::NAN;
         let fs = self.model.fs;
@@ -744,7 +852,7 @@ impl Decider {
             }
             let a_coarse = (p / self.unit_coarse).sqrt();
             let top = self.lobe_top(v, q, p32) * self.step;
-            if let Some(acc) = self.evaluate(v, cq, top, sigma2, a_coarse) {
+            if let Some(acc) = self.evaluate(v, cq, top, sigma2, a_coarse, mode) {
                 let arrival_s = acc.tau / fs;
                 if arrival_s >= earliest_s && arrival_s < end_s {
                     // A direct path nearly cancelled by its surface echo
@@ -822,9 +930,13 @@ impl Decider {
         let first = ((tau - self.lookback as f64).max(from) / 4.0).ceil() as i64;
         let last = ((tau - 8.0) / 4.0).floor() as i64;
         let thr = self.onset_ratio * 4.0 * sigma2;
+        // A verified fit must start near its group: the two-path grid
+        // searches ± `lead_len` around an onset found within the group's
+        // 4 samples.
+        let reach = (self.lead_len + 4) as f64;
         let mut tries = 0;
         let mut g = first;
-        while g <= last && tries < 4 {
+        while g <= last && tries < MAX_ONSET_TRIES {
             let n = 4 * g;
             let (x0, x1, x2, x3) = (
                 v.raw_at(n),
@@ -851,13 +963,21 @@ impl Decider {
             // The onset must carry the group's energy: a direct path at
             // least 6 dB above the noise per sample (A²/2 ≥ 4σ²).
             let strong = |a: &Accepted| a.fit.amp[0] * a.fit.amp[0] / 2.0 >= 4.0 * sigma2;
-            if let Some(acc) = self.single(base, ti, sigma2, clipped, impulses) {
+            if let Some(acc) = self.single(base, ti, sigma2, clipped, impulses, Mode::Search) {
                 if strong(&acc) {
                     if self.overlap_suspected(&acc, sigma2) {
                         let on = self.onset_lag(base, t1 - 4, t1 + 4);
                         if let Some(two) = self
-                            .double(base, on, sigma2, false, impulses, Some(acc.tau))
-                            .filter(|d| strong(d) && (d.tau - n as f64).abs() <= 12.0)
+                            .double(
+                                base,
+                                on,
+                                sigma2,
+                                false,
+                                impulses,
+                                Some(acc.tau),
+                                Mode::Search,
+                            )
+                            .filter(|d| strong(d) && (d.tau - n as f64).abs() <= reach)
                         {
                             return Some(two);
                         }
@@ -866,8 +986,9 @@ impl Decider {
                 }
             }
             let on = self.onset_lag(base, t1 - 4, t1 + 4);
-            if let Some(acc) = self.double(base, on, sigma2, clipped, impulses, None) {
-                if strong(&acc) && (acc.tau - n as f64).abs() <= 12.0 {
+            if let Some(acc) = self.double(base, on, sigma2, clipped, impulses, None, Mode::Search)
+            {
+                if strong(&acc) && (acc.tau - n as f64).abs() <= reach {
                     return Some(acc);
                 }
             }
@@ -875,8 +996,10 @@ impl Decider {
             // leading-edge estimate a few samples late can trap it in a far
             // echo delay. The group itself holds the onset: start there too.
             if on != n {
-                if let Some(acc) = self.double(base, n, sigma2, clipped, impulses, None) {
-                    if strong(&acc) && (acc.tau - n as f64).abs() <= 12.0 {
+                if let Some(acc) =
+                    self.double(base, n, sigma2, clipped, impulses, None, Mode::Search)
+                {
+                    if strong(&acc) && (acc.tau - n as f64).abs() <= reach {
                         return Some(acc);
                     }
                 }
@@ -1014,6 +1137,7 @@ impl Decider {
         top: i64,
         sigma2: f64,
         a_coarse: f64,
+        mode: Mode,
     ) -> Option<Accepted> {
         let s = self.step;
         let sigma = sigma2.sqrt();
@@ -1028,9 +1152,9 @@ impl Decider {
 
         // 1. Single path.
         let ti = self.best_integer_lag(base, cq - 2 * s, top.max(cq) + 2 * s);
-        if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0) {
+        if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0, mode) {
             // (Clipping caps the coarse peak and the fitted energy alike.)
-            if !(clipped_any || self.effective_amp(&acc.fit) >= 0.5 * a_coarse) {
+            if !(clipped_any || self.effective_amp(&acc.fit) >= FIT_COARSE_SHARE * a_coarse) {
                 return None;
             }
             // A direct path and an echo a few samples behind it (inverted,
@@ -1047,6 +1171,7 @@ impl Decider {
                     impulses > 0,
                     Some(acc.tau),
                     a_coarse,
+                    mode,
                 ) {
                     return Some(two);
                 }
@@ -1056,7 +1181,7 @@ impl Decider {
         // A confirmation looks for a weak pulse: too weak for the two-path
         // fit (`two_path_min_snr_db`), and each two-path search costs dozens
         // of solves.
-        if !self.two_path || self.confirming {
+        if !self.two_path || mode == Mode::Confirm {
             return None;
         }
         // 2. Direct path overlapped by an echo.
@@ -1069,6 +1194,7 @@ impl Decider {
             impulses > 0,
             None,
             a_coarse,
+            mode,
         )
     }
 
@@ -1090,13 +1216,15 @@ impl Decider {
         impulses: bool,
         versus: Option<f64>,
         a_coarse: f64,
+        mode: Mode,
     ) -> Option<Accepted> {
         let carries = |d: &Self, acc: &Accepted| {
-            d.effective_amp(&acc.fit) >= 0.5 * a_coarse && acc.fit.amp[0] >= DIRECT_SHARE * a_coarse
+            d.effective_amp(&acc.fit) >= FIT_COARSE_SHARE * a_coarse
+                && acc.fit.amp[0] >= DIRECT_SHARE * a_coarse
         };
         let t1 = self.onset_lag(base, lags.0, lags.1);
         if let Some(acc) = self
-            .double(base, t1, sigma2, clipped, impulses, versus)
+            .double(base, t1, sigma2, clipped, impulses, versus, mode)
             .filter(|acc| carries(self, acc))
         {
             return Some(acc);
@@ -1114,6 +1242,7 @@ impl Decider {
             clipped,
             impulses,
             versus,
+            mode,
         )
         .filter(|acc| carries(self, acc))
     }
@@ -1125,6 +1254,7 @@ impl Decider {
         sigma2: f64,
         clipped: bool,
         impulses: bool,
+        mode: Mode,
     ) -> Option<Accepted> {
         let a = (ti - self.lead_g - 2 - base).max(0) as usize;
         let b = ((ti + self.ds + self.trail_g + 2 - base).max(0) as usize).min(self.y.len());
@@ -1171,7 +1301,7 @@ impl Decider {
                 passed = self.check(a, b, &[tau], &fit, sigma2, clipped);
             }
         }
-        if passed && self.strong_enough(fit.amp[0], sigma2) {
+        if passed && self.strong_enough(fit.amp[0], sigma2, mode) {
             Some(Accepted {
                 tau: (base + a as i64) as f64 + tau,
                 fit,
@@ -1190,6 +1320,7 @@ impl Decider {
     /// returned only if, on the same samples, it explains more than that
     /// path at its delay by a likelihood-ratio margin (`LR_MARGIN` σ²) and
     /// does not put the direct path more than a sample later.
+    #[allow(clippy::too_many_arguments)]
     fn double(
         &mut self,
         base: i64,
@@ -1198,6 +1329,7 @@ impl Decider {
         clipped: bool,
         impulses: bool,
         versus: Option<f64>,
+        mode: Mode,
     ) -> Option<Accepted> {
         // The onset can lock onto a strong overlap up to `lead_len` after
         // the true start: search the direct path's start over that span
@@ -1289,7 +1421,7 @@ impl Decider {
         }
         if direct * direct / (2.0 * sigma2) >= self.two_path_min_snr
             && self.check(a, b, &[tau, r2], &fit, sigma2, clipped)
-            && self.strong_enough(fit.amp[0].min(eff), sigma2)
+            && self.strong_enough(fit.amp[0].min(eff), sigma2, mode)
         {
             let (tau, fit) = self.rect_posterior_mean(a, b, tau, r2, fit, sigma2);
             Some(Accepted {
@@ -1519,8 +1651,8 @@ impl Decider {
     }
 
     /// Whether an accepted single path left more than noise (its residual
-    /// above the 1e-5 χ² quantile, which a true lone pulse reaches once in
-    /// 100 000 fits): the cue to try the two-path model against it. Not for
+    /// above the 1e-4 χ² quantile, which a true lone pulse reaches once in
+    /// 10 000 fits): the cue to try the two-path model against it. Not for
     /// clipped fits, whose mismatch is the saturation.
     fn overlap_suspected(&self, acc: &Accepted, sigma2: f64) -> bool {
         self.two_path && !acc.clipped && acc.fit.rss > sigma2 * chi2_upper(acc.fit.dof)
@@ -1652,10 +1784,75 @@ mod tests {
             let y = two_paths(&wf, tau1, tau1 + 5.3, -0.99, phi);
             let mut d = loaded(wf, &y);
             let acc = d
-                .double(0, tau1.floor() as i64 + 6, 1e-8, false, false, None)
+                .double(
+                    0,
+                    tau1.floor() as i64 + 6,
+                    1e-8,
+                    false,
+                    false,
+                    None,
+                    Mode::Search,
+                )
                 .expect("two-path fit accepted");
             assert!((acc.tau - tau1).abs() < 0.02, "{} vs {tau1}", acc.tau);
         }
+    }
+
+    #[test]
+    fn chi2_quantile_is_the_1e4_tail() {
+        // Exact upper 1e-4 quantiles of χ²(n) (the closed-form survival
+        // function of even n): 31.83 (n = 8), 101.42 (54); Wilson–Hilferty
+        // with `SHAPE_Z` = Φ⁻¹(1 − 1e-4) within 1.5 %.
+        let rel = |n: f64, exact: f64| (chi2_upper(n) / exact - 1.0).abs();
+        assert!(rel(8.0, 31.83) < 0.015, "{}", chi2_upper(8.0));
+        assert!(rel(54.0, 101.42) < 0.015, "{}", chi2_upper(54.0));
+    }
+
+    #[test]
+    fn rejection_rules_accept_noise_levels_and_reject_excess() {
+        let s2 = 1e-4;
+        // Residual: 54 dof at the noise level passes, 3× fails.
+        assert!(residual_within_noise(54.0 * s2, 54.0, s2, 0.0));
+        assert!(!residual_within_noise(3.0 * 54.0 * s2, 54.0, s2, 0.0));
+        // The allowance is added.
+        assert!(residual_within_noise(
+            3.0 * 54.0 * s2,
+            54.0,
+            s2,
+            2.0 * 54.0 * s2
+        ));
+        // Guards: 10 samples of noise pass, a burst's energy does not; no
+        // samples pass.
+        assert!(guard_quiet(10.0 * s2, 10.0, s2, 0.0));
+        assert!(!guard_quiet(100.0 * s2, 10.0, s2, 0.0));
+        assert!(guard_quiet(1.0, 0.0, s2, 0.0));
+        // Click: all energy in one stretch fails; half in each edge passes.
+        assert!(!energy_spread_like_a_pulse(1.0, 0.95));
+        assert!(energy_spread_like_a_pulse(1.0, 0.5));
+        assert!(!energy_spread_like_a_pulse(f64::NAN, 0.1));
+        assert!(!energy_spread_like_a_pulse(0.0, 0.0));
+    }
+
+    #[test]
+    fn quarter_rule_rejects_an_amplitude_that_changes() {
+        // Unit basis per quarter (Σu² = Σv² = 10, orthogonal): a residual
+        // correlated with the basis by c per quarter gains 4·c²/10.
+        let s2 = 1e-4;
+        let quarter = |c: f64| [10.0, 0.0, 10.0, c, 0.0];
+        let noise_like = [quarter(0.01); 4]; // gain 4e-5 = 0.4 σ²
+        assert!(amplitude_constant_over_quarters(&noise_like, s2, 0.0));
+        let changing = [quarter(0.0), quarter(0.0), quarter(0.2), quarter(0.2)];
+        // gain 2·0.004 = 8e-3 = 80 σ² > 37 σ²
+        assert!(!amplitude_constant_over_quarters(&changing, s2, 0.0));
+        // A quarter without samples is skipped.
+        let empty = [[0.0; 5], quarter(0.01), quarter(0.01), quarter(0.01)];
+        assert!(amplitude_constant_over_quarters(&empty, s2, 0.0));
+    }
+
+    #[test]
+    fn grid_start_on_its_first_lag_is_not_located() {
+        assert!(!start_bracketed(9, 9));
+        assert!(start_bracketed(10, 9));
     }
 
     #[test]
@@ -1669,7 +1866,7 @@ mod tests {
         let y = two_paths(&wf, 100.0, 105.3, -0.99, 0.0);
         let mut d = loaded(wf, &y);
         let acc = d
-            .double(0, 102, 1e-8, false, false, None)
+            .double(0, 102, 1e-8, false, false, None, Mode::Search)
             .expect("two-path fit accepted");
         assert!((acc.tau - 100.0).abs() < 0.05, "{}", acc.tau);
     }
