@@ -32,7 +32,7 @@ pub mod shuttle;
 pub mod sweep;
 
 pub use capture::{frames_for, truth_for, CaptureSynth};
-pub use clicks::ShrimpConfig;
+pub use clicks::{PeakLaw, ShrimpConfig};
 pub use config::{Bottom, Dropouts, Multipath, SignalLevel, SynthConfig, SynthError};
 pub use noise::{ShipNoiseConfig, WhiteNoise};
 pub use ping::{Burst, BurstTruth, ChannelTruth, PingPlan, PingTruth};
