@@ -27,9 +27,9 @@ pub mod ping;
 pub mod propagation;
 pub mod render;
 pub mod scenario;
-pub mod trial;
 pub mod shuttle;
 pub mod sweep;
+pub mod trial;
 
 pub use capture::{frames_for, truth_for, CaptureSynth};
 pub use clicks::{PeakLaw, ShrimpConfig};
