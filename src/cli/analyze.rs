@@ -393,7 +393,7 @@ fn analyze(s: &Settings) -> CliResult {
     if s.auto_envelope {
         // A first pass learns the envelope (ranging::shape), then every
         // ping is decided with it.
-        let envelope = learn_envelope(&s.capture, config).map_err(|e| in_err(&e))?;
+        let envelope = learn_envelope(&s.capture, &options, config).map_err(|e| in_err(&e))?;
         config.waveform.envelope = envelope;
     }
     let envelope_text = config.waveform.envelope.to_string();
@@ -578,8 +578,13 @@ fn analyze(s: &Settings) -> CliResult {
 /// The first pass of `--envelope auto`: the capture through a core with
 /// [`PulseShape::Auto`] until its estimate is complete (or to the end, then
 /// with what it has). Prints what it found on stderr.
-fn learn_envelope(path: &Path, config: RangingConfig) -> Result<Envelope, String> {
-    let mut reader = CaptureReader::open(path, &config.waveform).map_err(|e| e.to_string())?;
+fn learn_envelope(
+    path: &Path,
+    options: &ReadOptions,
+    config: RangingConfig,
+) -> Result<Envelope, String> {
+    let mut reader =
+        CaptureReader::open_with(path, &config.waveform, options).map_err(|e| e.to_string())?;
     let mut core = RangingCore::new(RangingConfig {
         pulse_shape: PulseShape::Auto,
         ..config
