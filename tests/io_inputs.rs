@@ -238,7 +238,7 @@ fn nmea_file_replay_is_paced_by_the_audio_clock() {
     let day = UtcTime::from_date_and_seconds(2026, 12, 17, 0.0).unix_s;
     let at = |s: f64| UtcTime { unix_s: day + s };
     assert_eq!(rep.feed_until(at(86_399.5), &mut r).unwrap(), 3); // GGA, HDT, garbage
-    assert_eq!(r.counters().malformed, 1);
+    assert_eq!(r.counters().garbage, 1); // a line outside any sentence
     assert!((r.buoy_fix().unwrap().lat_deg + 33.9).abs() < 1e-9);
     // Across midnight: 00:00:00 is due at 00:00:00.5 of the next day.
     assert_eq!(rep.feed_until(at(86_400.5), &mut r).unwrap(), 1);

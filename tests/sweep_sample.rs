@@ -46,9 +46,14 @@ struct Goal {
     max_rmse_over_crb: f64,
 }
 
-// Measured on main's core (d3da27e) merged with `shape` (f56b05f, the
-// pulse-shape family), at the commit that added the family to the sweep:
-// the values in the comments.
+// Measured on the merged core of session 3 (`shape`: the pulse-shape
+// family and its estimate; `decide`: the two-path retry from the first
+// onset): the values in the comments. Open and clipped are unchanged from
+// main + `shape` alone; `decide` moved overhead from 97.29 % / 31 false /
+// p95 14.13 cm / max 4.42 m and shallow from 91.04 % / 8 false / p95
+// 20.78 cm / max 3.80 m to the values below (more detected, lower p95,
+// more fixes on a later path at 48/96 kHz, where the earlier-onset search
+// does not exist yet).
 
 /// Open water. Measured: detection 100.00 %, 0 false, p95 3.75 cm, max
 /// 16.37 cm, RMSE/CRB 1.04.
@@ -59,32 +64,32 @@ const OPEN: Levels = Levels {
     max_max_m: 0.205,
     max_rmse_over_crb: 1.30,
 };
-/// Shallow water. Measured: detection 91.04 %, 8 false, p95 20.78 cm, max
-/// 3.80 m, RMSE/CRB 7.25.
+/// Shallow water. Measured: detection 91.53 %, 15 false, p95 10.50 cm, max
+/// 3.87 m, RMSE/CRB 6.90.
 const SHALLOW: Levels = Levels {
-    min_detection: 0.89,
-    max_false_fixes: 11,
-    max_p95_m: 0.26,
-    max_max_m: 4.75,
-    max_rmse_over_crb: 9.1,
+    min_detection: 0.895,
+    max_false_fixes: 18,
+    max_p95_m: 0.132,
+    max_max_m: 4.85,
+    max_rmse_over_crb: 8.63,
 };
-/// Overhead. Measured: detection 97.29 %, 31 false, p95 14.13 cm, max
-/// 4.42 m, RMSE/CRB 44.3.
+/// Overhead. Measured: detection 98.39 %, 37 false, p95 11.57 cm, max
+/// 11.34 m, RMSE/CRB 62.1.
 const OVERHEAD: Levels = Levels {
-    min_detection: 0.953,
-    max_false_fixes: 36,
-    max_p95_m: 0.177,
-    max_max_m: 5.53,
-    max_rmse_over_crb: 55.4,
+    min_detection: 0.963,
+    max_false_fixes: 43,
+    max_p95_m: 0.145,
+    max_max_m: 14.2,
+    max_rmse_over_crb: 77.6,
 };
-/// Harbour. Measured: detection 67.82 %, 80 false, p95 5.74 m, max 19.69 m,
-/// RMSE/CRB 388.
+/// Harbour. Measured: detection 67.49 %, 83 false, p95 5.74 m, max 19.69 m,
+/// RMSE/CRB 389.
 const HARBOUR: Levels = Levels {
-    min_detection: 0.658,
-    max_false_fixes: 92,
+    min_detection: 0.655,
+    max_false_fixes: 96,
     max_p95_m: 7.18,
     max_max_m: 24.6,
-    max_rmse_over_crb: 485.0,
+    max_rmse_over_crb: 487.0,
 };
 /// Clipped (1–4× full scale, int16). Measured: detection 100.00 %, 0 false,
 /// p95 2.97 cm, max 12.68 cm, RMSE/CRB (censored-data bound) 1.40.
