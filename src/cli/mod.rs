@@ -7,6 +7,7 @@ use std::process::ExitCode;
 mod analyze;
 mod info;
 mod locate;
+mod run;
 mod simulate;
 mod synth;
 mod track;
@@ -62,6 +63,8 @@ enum Command {
     Simulate(simulate::Args),
     /// Turn a recorded trial (hydrophone WAV, buoy NMEA log, UUV depth CSV) into the UUV's track.
     Track(track::Args),
+    /// The live runtime: audio, GNSS and depth in; every ping's fix (or why not) out over NMEA and MAVLink.
+    Run(run::Args),
     /// Write a synthesized sea trial: WAV, NMEA log, depth CSV and truth from a known UUV path.
     Trial(trial::Args),
 }
@@ -76,6 +79,7 @@ pub fn main() -> ExitCode {
         Command::Locate(args) => locate::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Track(args) => track::run(args),
+        Command::Run(args) => run::run(args),
         Command::Trial(args) => trial::run(args),
     };
     match result {

@@ -49,6 +49,20 @@ pub struct Args {
     /// clock's offset and rate are estimated from it and applied.
     #[arg(long)]
     pub pps_channel: Option<u16>,
+    /// Output folder (one subfolder per WAV when there are several).
+    #[arg(long, default_value = "track-out")]
+    pub out: PathBuf,
+    /// Ranging, clock and installation options (shared with `run`).
+    #[command(flatten)]
+    pub ranging: RangingArgs,
+    /// Do not draw PNG plots or the HTML report.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// The ranging, clock and installation options `track` and `run` share.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RangingArgs {
     /// Emission epoch (ISO 8601); default midnight UTC of the capture's day.
     #[arg(long)]
     pub emission_epoch: Option<String>,
@@ -58,9 +72,6 @@ pub struct Args {
     /// Sound-card rate error, ppm (+ = fast), applied to the sample times.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub clock_ppm: f64,
-    /// Output folder (one subfolder per WAV when there are several).
-    #[arg(long, default_value = "track-out")]
-    pub out: PathBuf,
     /// Sound speed, m/s.
     #[arg(long, default_value_t = 1500.0)]
     pub sound_speed: f64,
@@ -83,9 +94,6 @@ pub struct Args {
     /// δ of the paper's synchronization test, m.
     #[arg(long, default_value_t = 0.05)]
     pub sync_radius: f64,
-    /// Do not draw PNG plots or the HTML report.
-    #[arg(long)]
-    pub no_plots: bool,
 }
 
 /// One capture to process.
@@ -101,19 +109,33 @@ struct Settings {
     jobs: Vec<Job>,
     gnss: PathBuf,
     depth: PathBuf,
-    epoch: Option<UtcTime>,
     read: ReadOptions,
-    interval_s: f64,
-    clock_ppm: f64,
-    waveform: Waveform,
-    sound_speed: f64,
-    installation: Installation,
-    max_depth_gap_s: f64,
-    sync_radius_m: f64,
+    r: RangingSettings,
     plots: bool,
 }
 
-fn time_arg(flag: &str, s: &str) -> Result<UtcTime, CliError> {
+/// The validated [`RangingArgs`].
+#[derive(Clone, Copy, Debug)]
+pub struct RangingSettings {
+    /// `--emission-epoch`.
+    pub epoch: Option<UtcTime>,
+    /// `--interval`, s.
+    pub interval_s: f64,
+    /// `--clock-ppm`.
+    pub clock_ppm: f64,
+    /// The beacon's pulse.
+    pub waveform: Waveform,
+    /// `--sound-speed`, m/s.
+    pub sound_speed: f64,
+    /// Lever arms and array geometry.
+    pub installation: Installation,
+    /// `--max-depth-gap`, s.
+    pub max_depth_gap_s: f64,
+    /// `--sync-radius`, m.
+    pub sync_radius_m: f64,
+}
+
+pub(super) fn time_arg(flag: &str, s: &str) -> Result<UtcTime, CliError> {
     parse_iso8601(s).ok_or_else(|| {
         CliError::new(format!(
             "{flag} `{s}`: not an ISO 8601 UTC time (e.g. 2026-03-14T02:10:00.013Z)"
@@ -164,88 +186,131 @@ fn settings(a: Args) -> Result<Settings, CliError> {
         };
         jobs.push(Job { wav: w, start, out });
     }
-    if !(a.interval.is_finite() && a.interval > 0.0) {
-        return Err(CliError::new(format!(
-            "--interval {} s must be positive",
-            a.interval
-        )));
-    }
-    if !(SoundSpeed::Constant {
-        m_per_s: a.sound_speed,
-    })
-    .is_plausible()
-    {
-        return Err(CliError::new(format!(
-            "--sound-speed {} m/s is not a plausible sound speed in water (1300-1800 m/s)",
-            a.sound_speed
-        )));
-    }
-    let waveform = Waveform::tone(a.carrier_hz, a.pulse_ms * 1e-3);
-    waveform
-        .validate()
-        .map_err(|e| CliError::new(format!("--carrier-hz/--pulse-ms: {e}")))?;
-    if !(a.hydrophone_depth.is_finite() && a.hydrophone_depth > 0.0) {
-        return Err(CliError::new(format!(
-            "--hydrophone-depth {} m must be positive (below the waterline)",
-            a.hydrophone_depth
-        )));
-    }
-    let v: Vec<f64> = a
-        .antenna_offset
-        .split(',')
-        .map(|x| x.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .ok()
-        .filter(|v: &Vec<f64>| v.len() == 3 && v.iter().all(|x| x.is_finite()))
-        .ok_or_else(|| {
-            CliError::new(format!(
-                "--antenna-offset `{}`: need X,Y,Z in metres, e.g. 0,-0.2,1.2",
-                a.antenna_offset
-            ))
-        })?;
-    for (flag, x) in [
-        ("--max-depth-gap", a.max_depth_gap),
-        ("--sync-radius", a.sync_radius),
-    ] {
-        if !(x.is_finite() && x >= 0.0) {
-            return Err(CliError::new(format!("{flag} {x} must be finite and >= 0")));
-        }
-    }
-    if !(a.clock_ppm.is_finite() && a.clock_ppm.abs() < 10_000.0) {
-        return Err(CliError::new(format!(
-            "--clock-ppm {} is not a plausible rate error",
-            a.clock_ppm
-        )));
-    }
     Ok(Settings {
         jobs,
         gnss: a.gnss,
         depth: a.depth,
-        epoch: a
-            .emission_epoch
-            .as_deref()
-            .map(|s| time_arg("--emission-epoch", s))
-            .transpose()?,
         read: ReadOptions {
             channels: a.channels.as_deref().map(parse_channels).transpose()?,
             aux_channel: a.pps_channel,
             ..ReadOptions::default()
         },
-        interval_s: a.interval,
-        clock_ppm: a.clock_ppm,
-        waveform,
-        sound_speed: a.sound_speed,
-        installation: Installation {
-            antenna_body_m: [v[0], v[1], v[2]],
-            geometry: ArrayGeometry {
-                hydrophone_depth_m: a.hydrophone_depth,
-                ..ArrayGeometry::default()
-            },
-        },
-        max_depth_gap_s: a.max_depth_gap,
-        sync_radius_m: a.sync_radius,
+        r: a.ranging.settings()?,
         plots: !a.no_plots,
     })
+}
+
+impl RangingArgs {
+    /// Validates the options; errors name the option.
+    pub fn settings(&self) -> Result<RangingSettings, CliError> {
+        let a = self;
+        if !(a.interval.is_finite() && a.interval > 0.0) {
+            return Err(CliError::new(format!(
+                "--interval {} s must be positive",
+                a.interval
+            )));
+        }
+        if !(SoundSpeed::Constant {
+            m_per_s: a.sound_speed,
+        })
+        .is_plausible()
+        {
+            return Err(CliError::new(format!(
+                "--sound-speed {} m/s is not a plausible sound speed in water (1300-1800 m/s)",
+                a.sound_speed
+            )));
+        }
+        let waveform = Waveform::tone(a.carrier_hz, a.pulse_ms * 1e-3);
+        waveform
+            .validate()
+            .map_err(|e| CliError::new(format!("--carrier-hz/--pulse-ms: {e}")))?;
+        if !(a.hydrophone_depth.is_finite() && a.hydrophone_depth > 0.0) {
+            return Err(CliError::new(format!(
+                "--hydrophone-depth {} m must be positive (below the waterline)",
+                a.hydrophone_depth
+            )));
+        }
+        let v: Vec<f64> = a
+            .antenna_offset
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .ok()
+            .filter(|v: &Vec<f64>| v.len() == 3 && v.iter().all(|x| x.is_finite()))
+            .ok_or_else(|| {
+                CliError::new(format!(
+                    "--antenna-offset `{}`: need X,Y,Z in metres, e.g. 0,-0.2,1.2",
+                    a.antenna_offset
+                ))
+            })?;
+        for (flag, x) in [
+            ("--max-depth-gap", a.max_depth_gap),
+            ("--sync-radius", a.sync_radius),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(CliError::new(format!("{flag} {x} must be finite and >= 0")));
+            }
+        }
+        if !(a.clock_ppm.is_finite() && a.clock_ppm.abs() < 10_000.0) {
+            return Err(CliError::new(format!(
+                "--clock-ppm {} is not a plausible rate error",
+                a.clock_ppm
+            )));
+        }
+        Ok(RangingSettings {
+            epoch: a
+                .emission_epoch
+                .as_deref()
+                .map(|s| time_arg("--emission-epoch", s))
+                .transpose()?,
+            interval_s: a.interval,
+            clock_ppm: a.clock_ppm,
+            waveform,
+            sound_speed: a.sound_speed,
+            installation: Installation {
+                antenna_body_m: [v[0], v[1], v[2]],
+                geometry: ArrayGeometry {
+                    hydrophone_depth_m: a.hydrophone_depth,
+                    ..ArrayGeometry::default()
+                },
+            },
+            max_depth_gap_s: a.max_depth_gap,
+            sync_radius_m: a.sync_radius,
+        })
+    }
+}
+
+impl RangingSettings {
+    /// The pipeline's configuration for a capture whose (corrected) clock
+    /// is `clock`: the emission grid from `--emission-epoch`, else midnight
+    /// UTC of the capture's first sample.
+    pub fn pipeline_config(&self, clock: SampleClock) -> PipelineConfig {
+        let start = UtcTime {
+            unix_s: clock.start_unix_s,
+        };
+        let grid = match self.epoch {
+            Some(e) => EmissionGrid {
+                epoch_unix_s: e.unix_s,
+                interval_s: self.interval_s,
+            },
+            None => EmissionGrid::midnight_of(start, self.interval_s),
+        };
+        let mut pc = PipelineConfig::new(clock, grid);
+        pc.ranging.sound_speed = SoundSpeed::Constant {
+            m_per_s: self.sound_speed,
+        };
+        pc.ranging.waveform = self.waveform;
+        pc.fix.geometry = self.installation.geometry;
+        pc.fix.carrier_hz = self.waveform.carrier_hz;
+        pc.fix.sound_speed_m_per_s = self.sound_speed;
+        pc.locator = Locator {
+            installation: self.installation,
+            ..Locator::default()
+        };
+        pc.limits.depth_max_gap_s = self.max_depth_gap_s;
+        pc.sync_radius_m = self.sync_radius_m;
+        pc
+    }
 }
 
 fn parse_channels(s: &str) -> Result<[u16; 3], CliError> {
@@ -267,7 +332,7 @@ fn parse_channels(s: &str) -> Result<[u16; 3], CliError> {
 
 /// The PPS fit of a capture: a pass over its aux channel.
 fn pps_clock(s: &Settings, job: &Job, approx: SampleClock) -> Result<PpsFit, CliError> {
-    let mut r = CaptureReader::open_with(&job.wav, &s.waveform, &s.read)
+    let mut r = CaptureReader::open_with(&job.wav, &s.r.waveform, &s.read)
         .map_err(|e| io_err(&job.wav, e))?;
     // Threshold: half of the pulse's full-scale step (a PPS recorded through
     // a divider is still far above the channel's noise); capacity one edge
@@ -383,7 +448,7 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> CliError {
 
 fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
     let name = job.wav.display().to_string();
-    let mut wav = CaptureReader::open_with(&job.wav, &s.waveform, &s.read)
+    let mut wav = CaptureReader::open_with(&job.wav, &s.r.waveform, &s.read)
         .map_err(|e| io_err(&job.wav, e))?;
     let info = *wav.info();
     let start = match (job.start, info.start_utc()) {
@@ -402,10 +467,10 @@ fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
     let mut clock = SampleClock {
         start_unix_s: start.unix_s,
         nominal_rate_hz: f64::from(info.sample_rate_hz),
-        rate_error_ppm: s.clock_ppm,
+        rate_error_ppm: s.r.clock_ppm,
     };
-    let mut clock_note = if s.clock_ppm != 0.0 {
-        format!("--clock-ppm {} (by hand)", s.clock_ppm)
+    let mut clock_note = if s.r.clock_ppm != 0.0 {
+        format!("--clock-ppm {} (by hand)", s.r.clock_ppm)
     } else {
         "nominal sample rate (no PPS channel, --clock-ppm 0)".to_string()
     };
@@ -424,27 +489,8 @@ fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
     let start = UtcTime {
         unix_s: clock.start_unix_s,
     };
-    let grid = match s.epoch {
-        Some(e) => EmissionGrid {
-            epoch_unix_s: e.unix_s,
-            interval_s: s.interval_s,
-        },
-        None => EmissionGrid::midnight_of(start, s.interval_s),
-    };
-    let mut pc = PipelineConfig::new(clock, grid);
-    pc.ranging.sound_speed = SoundSpeed::Constant {
-        m_per_s: s.sound_speed,
-    };
-    pc.ranging.waveform = s.waveform;
-    pc.fix.geometry = s.installation.geometry;
-    pc.fix.carrier_hz = s.waveform.carrier_hz;
-    pc.fix.sound_speed_m_per_s = s.sound_speed;
-    pc.locator = Locator {
-        installation: s.installation,
-        ..Locator::default()
-    };
-    pc.limits.depth_max_gap_s = s.max_depth_gap_s;
-    pc.sync_radius_m = s.sync_radius_m;
+    let pc = s.r.pipeline_config(clock);
+    let grid = pc.grid;
     let mut pipeline = Pipeline::new(pc).map_err(|e| CliError::new(format!("{name}: {e}")))?;
     let gnss = File::open(&s.gnss).map_err(|e| io_err(&s.gnss, e))?;
     let depth = DepthReader::open(&s.depth).map_err(|e| {
@@ -572,7 +618,7 @@ fn track_one(s: &Settings, job: &Job) -> Result<String, CliError> {
             format!(
                 "{name}: clock mismatch: no pings where the emission grid says (epoch {}, every {} s) in {capture}; check --wav-start, --emission-epoch, --interval and --clock-ppm",
                 iso(UtcTime { unix_s: grid.epoch_unix_s }),
-                s.interval_s
+                s.r.interval_s
             )
         } else if count("no_gnss") + count("stale_heading") > 0 {
             format!(
@@ -637,7 +683,7 @@ fn summary_text(
     // Gaps: runs of pings without any fix longer than one second.
     let mut gaps = 0;
     let mut run = 0usize;
-    let per_s = (1.0 / s.interval_s).round() as usize;
+    let per_s = (1.0 / s.r.interval_s).round() as usize;
     for r in rows {
         if r.fix3d.is_none() && r.paper.is_none() {
             run += 1;

@@ -113,3 +113,54 @@ impl PingOutcome {
         }
     }
 }
+
+/// The pipeline's reason as the sinks' coarser one.
+fn reason_of(r: &crate::pipeline::NoFixReason) -> NoFixReason {
+    use crate::pipeline::NoFixReason as P;
+    match r {
+        P::NotDetected { .. } => NoFixReason::NotDetected,
+        P::NoGnss { .. } => NoFixReason::GnssStale,
+        P::StaleHeading { .. } => NoFixReason::HeadingMissing,
+        P::NoDepth { .. } => NoFixReason::DepthStale,
+        P::Disabled
+        | P::ClockMismatch { .. }
+        | P::NotSynchronized { .. }
+        | P::AmbiguousCycles { .. }
+        | P::InconsistentChannels { .. } => NoFixReason::Rejected,
+        P::Solver(_) | P::Geo(_) => NoFixReason::SolverFailed,
+    }
+}
+
+impl From<&crate::pipeline::PingOutcome> for PingOutcome {
+    /// The published outcome of a pipeline ping: the 3D fix when there is
+    /// one, else the paper's (the same choice as `track`'s `fixes.nmea`);
+    /// with neither, the 3D method's reason (the paper's when the 3D
+    /// method is switched off).
+    fn from(o: &crate::pipeline::PingOutcome) -> Self {
+        match (&o.fix3d, &o.paper) {
+            (Ok(f), _) | (Err(_), Ok(f)) => PingOutcome::Fix(f.geo),
+            (Err(r3), Err(rp)) => PingOutcome::NoFix {
+                ping: o.ping,
+                time_of_validity: Some(o.emission),
+                reason: match r3 {
+                    crate::pipeline::NoFixReason::Disabled => reason_of(rp),
+                    r => reason_of(r),
+                },
+            },
+        }
+    }
+}
+
+impl From<&crate::pipeline::PingOutcome> for BuoyAttitude {
+    /// The buoy's attitude at the ping's reception, when the pipeline had it.
+    fn from(o: &crate::pipeline::PingOutcome) -> Self {
+        match &o.buoy {
+            Ok(b) => BuoyAttitude {
+                roll_deg: Some(b.state.attitude.roll_deg),
+                pitch_deg: Some(b.state.attitude.pitch_deg),
+                heading_deg: Some(b.state.attitude.heading_deg.rem_euclid(360.0)),
+            },
+            Err(_) => BuoyAttitude::default(),
+        }
+    }
+}
