@@ -18,7 +18,7 @@ use tracking_buoy::io::mav::{GPS_EPOCH_UNIX_S, GPS_MINUS_UTC_S};
 use tracking_buoy::io::nmea::{parse_sentence, Sentence};
 use tracking_buoy::pipeline::feed::parse_iso8601;
 
-const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/trial_short");
+const FIX: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/trial/trial_short");
 const START: &str = "2026-03-14T02:10:00.013Z";
 /// The trial's options (fixtures/README.md): sound card 87 ppm slow, GNSS
 /// antenna lever arm.
