@@ -127,7 +127,7 @@ fn the_fixture_trial_gives_a_track_close_to_its_truth() {
     }
     let (h, v) = ((h2 / n as f64).sqrt(), (v2 / n as f64).sqrt());
     println!("fixture: {n} fix3d fixes, horizontal RMS {h:.4} m, vertical RMS {v:.4} m");
-    // Measured 55 fixes, horizontal RMS 5.9 cm, vertical 0.9 cm (the 12 s
+    // Measured 57 fixes, horizontal RMS 5.9 cm, vertical 0.9 cm (the 12 s
     // fixture races the buoy from 8 to 20 m in 1.5 s; the goals
     // per leg are asserted on the 100 s trial in tests/track_trial.rs).
     assert!(n >= 52, "{n}");
