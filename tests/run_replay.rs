@@ -3,6 +3,7 @@
 //! NMEA and MAVLink `GPS_INPUT` over loopback UDP. The test listens, decodes
 //! both streams and checks them against the trial's truth at each fix's
 //! time of validity, and against `tracking-buoy track` on the same files.
+#![cfg(feature = "cli")]
 
 use std::collections::HashMap;
 use std::net::UdpSocket;

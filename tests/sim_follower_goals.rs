@@ -9,6 +9,7 @@
 //! ≥ 85 %), which sit just above the measured levels; the update time goal
 //! (≤ 50 µs) is a speed target and lives in the `simulate` summary and
 //! `docs/control.md`, not here.
+#![cfg(feature = "sim")]
 
 use tracking_buoy::sim::acoustic::AcousticConfig;
 use tracking_buoy::sim::closed_loop::MeasurementMode;

@@ -1,5 +1,6 @@
 //! `tracking-buoy track` and `tracking-buoy trial` end to end, on the
 //! synthesized trial shipped in `fixtures/` (see fixtures/README.md).
+#![cfg(feature = "cli")]
 
 use std::collections::HashMap;
 use std::path::Path;

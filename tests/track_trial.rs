@@ -2,6 +2,7 @@
 //! sound card 87 ppm slow), the buoy's NMEA log and the UUV's depth log
 //! from a known path; the pipeline turns them into fixes, which are
 //! compared with the truth at their time of validity.
+#![cfg(feature = "cli")]
 
 use std::collections::HashMap;
 use std::fs::File;
