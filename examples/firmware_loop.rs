@@ -231,18 +231,20 @@ fn main() {
             0.035,
             60.0,
         ),
-        // measured 0.026 m, 0.026 m, 41.2 s (the final distance is one
+        // measured 0.018 m, 0.026 m, 41.2 s (the final distance is one
         // sample of a buoy holding on fixes with 2.6 cm of noise: 0.001 m
-        // before the follower's speed limit moved into the water frame)
+        // before the follower's speed limit moved into the water frame,
+        // 0.026 m before its two-regime UUV filter)
         ("follower", Pilot::Follow, [0.0, 0.0], 0.035, 0.035, 48.0),
-        // measured 0.011 m, 0.027 m, 36.4 s
+        // measured 0.005 m, 0.026 m, 38.6 s (36.4 s before the two-regime
+        // filter and the capture allocation)
         (
             "follower, UUV moving 0.3 m/s east",
             Pilot::Follow,
             [0.0, 0.3],
             0.03,
             0.035,
-            42.0,
+            43.0,
         ),
     ] {
         let r = run(pilot, uuv_velocity);

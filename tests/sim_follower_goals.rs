@@ -4,18 +4,17 @@
 //!
 //! With the simulator-fidelity changes of issue 11 (wave-induced roll and
 //! pitch, the MTi-300-class AHRS, the derived Desistek drag: top speed
-//! 1.04 m/s) and the fix solved with the AHRS reading weighted by its
-//! accuracy (`crate::fix::TiltWeighting`), the measured levels are
-//! (`simulate sync-trial --controllers follower`; deterministic): mean
-//! distance 0.215 m, MSPPE 5.31 cm, within 0.5 m 91.3 %, MRPE 2.87 %, fix
-//! RMS at the sync points 3.09 cm. The MSPPE goal (< 6.67 cm) and the
-//! within-0.5 m goal (≥ 85 %) are met; the mean-distance goal (≤ 0.2 m) is
-//! missed by 0.015 m (docs/sim.md: the approach from 5.8 m and the
-//! lawnmower's corners with a 1.04 m/s hull; the MPC on the same terms is
-//! at 0.231 m). Asserted: the measured levels plus a margin (about 6 % of
-//! the level, 3 points on the fraction), so a regression shows; the update
-//! time goal (≤ 50 µs) is a speed target and lives in the `simulate`
-//! summary and `docs/control.md`, not here.
+//! 1.04 m/s), the fix solved with the AHRS reading weighted by its accuracy
+//! (`crate::fix::TiltWeighting`) and the follower's two-regime UUV filter,
+//! capture allocation and turn-aware current learning, the measured levels
+//! are (`simulate sync-trial --controllers follower`; deterministic): mean
+//! distance 0.1975 m, MSPPE 4.57 cm, within 0.5 m 91.9 %, MRPE 3.01 %, fix
+//! RMS at the sync points 3.01 cm. All three goals are met (≤ 0.2 m,
+//! < 6.67 cm, ≥ 85 %); the MPC on the same terms is at 0.231 m. Asserted:
+//! the measured levels plus a margin (the mean distance at the goal, 1.3 %
+//! above the level; the others about 5 %, 2 points on the fraction), so a
+//! regression shows; the update time goal (≤ 50 µs) is a speed target and
+//! lives in the `simulate` summary and `docs/control.md`, not here.
 #![cfg(feature = "sim")]
 
 use tracking_buoy::sim::acoustic::AcousticConfig;
@@ -58,14 +57,14 @@ fn follower_meets_the_sync_trial_goals() {
     let report = format!(
         "mean distance {mean_distance:.4} m, MSPPE {msppe:.4} m, within {within:.4}, MRPE {mrpe:.2} %, fix RMS {fix_rms:.4} m"
     );
-    // Measured 0.215 m.
-    assert!(mean_distance <= 0.228, "{report}");
-    // Measured 5.31 cm; the issue's goal is < 6.67 cm.
-    assert!(msppe < 0.056, "{report}");
-    // Measured 91.3 %; the issue's goal is 85 %.
-    assert!(within >= 0.88, "{report}");
-    // Measured 2.87 %.
-    assert!(mrpe.is_finite() && mrpe < 3.1, "{report}");
-    // The fixes at the sync points (3.09 cm measured).
-    assert!(fix_rms < 0.033, "{report}");
+    // Measured 0.1975 m; the issue's goal is ≤ 0.2 m.
+    assert!(mean_distance <= 0.2, "{report}");
+    // Measured 4.57 cm; the issue's goal is < 6.67 cm.
+    assert!(msppe < 0.048, "{report}");
+    // Measured 91.9 %; the issue's goal is 85 %.
+    assert!(within >= 0.90, "{report}");
+    // Measured 3.01 %.
+    assert!(mrpe.is_finite() && mrpe < 3.2, "{report}");
+    // The fixes at the sync points (3.01 cm measured).
+    assert!(fix_rms < 0.032, "{report}");
 }

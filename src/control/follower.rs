@@ -47,7 +47,7 @@
 //! after construction, only `core` arithmetic; every update returns the
 //! terms behind its command.
 
-use super::target::{FixUse, TargetEstimate, TargetFilter, TargetFix};
+use super::target::{FixUse, ManoeuvreModel, TargetEstimate, TargetFilter, TargetFix};
 
 /// The hull model the follower inverts for its feed-forward (steady-state
 /// drag) and feedback scaling. Body frame as Fossen's: surge forward, yaw
@@ -76,12 +76,26 @@ pub struct HullModel {
 pub struct FollowerConfig {
     /// The hull.
     pub hull: HullModel,
-    /// White-acceleration PSD of the UUV model, m²/s³.
+    /// White-acceleration PSD of the UUV model on a straight line, m²/s³.
     pub accel_psd_m2_s3: f64,
+    /// White-acceleration PSD of the UUV model in a turn, m²/s³ (equal to
+    /// `accel_psd_m2_s3`: one plain constant-velocity filter).
+    pub manoeuvre_accel_psd_m2_s3: f64,
+    /// Mean time between the UUV's turns, s.
+    pub quiet_sojourn_s: f64,
+    /// Mean duration of a turn, s.
+    pub manoeuvre_sojourn_s: f64,
     /// Innovation gate on the squared Mahalanobis distance (2 dof).
     pub gate_chi2: f64,
     /// Velocity σ of a new track, m/s.
     pub initial_speed_sigma_m_per_s: f64,
+    /// 1σ noise of the buoy's GNSS (Doppler) velocity per axis, m/s: while
+    /// the hull is at its speed limit, the velocity integral learns only
+    /// while the hull's heading is within `asin(σ_v / v_max)` of its
+    /// water-velocity demand (the cross-velocity a larger misalignment
+    /// makes exceeds the measurement noise and is the turn's, not the
+    /// current's).
+    pub gnss_velocity_sigma_m_per_s: f64,
     /// Variance added to each fix's covariance for the buoy's own GNSS
     /// position error (the fix is GNSS + offset), m² per axis.
     pub gnss_variance_m2: f64,
@@ -146,15 +160,36 @@ impl core::fmt::Display for FollowerConfigError {
 
 impl std::error::Error for FollowerConfigError {}
 
+/// How much a UUV's velocity wanders while it holds a survey line, m/s:
+/// its speed and cross-track loops hold the velocity within a few cm/s
+/// (0.05 m/s, 1σ) ...
+pub const LINE_SPEED_WANDER_M_PER_S: f64 = 0.05;
+/// ... over about its control loops' time constant, s. The quiet model's
+/// white-acceleration PSD is the velocity variance gained per second,
+/// `q = σ_v² / τ` = 1.25e-3 m²/s³.
+pub const LINE_WANDER_TIME_S: f64 = 2.0;
+/// The velocity change of a turn, m/s: a 90° turn at a survey speed of
+/// 0.5 m/s changes the velocity by √2 · 0.5 ≈ 0.7 m/s ...
+pub const TURN_SPEED_CHANGE_M_PER_S: f64 = 0.7;
+/// ... within the time of a turn, s: 90° at a ROV's 0.4 rad/s takes ≈ 4 s.
+/// The manoeuvring model's PSD is `Δv² / τ` ≈ 0.12 m²/s³, and the mean
+/// sojourn in the manoeuvring regime is this time.
+pub const TURN_TIME_S: f64 = 4.0;
+/// The mean time between turns, s: a 30 m survey line at 0.5 m/s.
+pub const LINE_TIME_S: f64 = 60.0;
+
 impl FollowerConfig {
-    /// Defaults for a hull. The filter's acceleration PSD: a UUV on a
-    /// survey line at 0.5 m/s that turns a corner changes its velocity by
-    /// ≈ 0.7 m/s within a couple of seconds, i.e. q ≈ Δv²/τ ≈ 0.25 m²/s³;
-    /// on the straight legs it hardly accelerates. 0.05 m²/s³ trades the
-    /// two (lag at a corner against noise on a leg). The gate is the χ²
+    /// Defaults for a hull. The UUV filter: the quiet and manoeuvring
+    /// models from [`LINE_SPEED_WANDER_M_PER_S`], [`LINE_WANDER_TIME_S`],
+    /// [`TURN_SPEED_CHANGE_M_PER_S`], [`TURN_TIME_S`] and [`LINE_TIME_S`]
+    /// (a single constant-velocity filter had to trade the lag at a corner
+    /// against the noise on a line with one PSD; 0.05 m²/s³ gave 0.203 m
+    /// of mean distance in the sync trial where the two models give
+    /// 0.196 m). The gate is the χ²
     /// (2 dof) quantile for a false rejection probability of 1e-4:
     /// −2·ln(1e-4) = 18.42. The GNSS variance: 1.1 cm per axis (RTK 1 cm +
-    /// 1 ppm at 1 km). Position gain 0.8/s: the loop's bandwidth stays
+    /// 1 ppm at 1 km); its velocity noise 0.05 m/s (a receiver's Doppler
+    /// velocity, 1σ). Position gain 0.8/s: the loop's bandwidth stays
     /// below the hull's surge response (m/d ≈ 1 s) and the 5 Hz sampling.
     /// Lead 0.1 s: the thrust lag plus the rise of the command. The other
     /// gains (velocity 0.2 and 0.3/s, heading 1.5/s, surge and yaw loops
@@ -164,7 +199,13 @@ impl FollowerConfig {
     pub fn for_hull(hull: HullModel) -> Self {
         FollowerConfig {
             hull,
-            accel_psd_m2_s3: 0.05,
+            accel_psd_m2_s3: LINE_SPEED_WANDER_M_PER_S * LINE_SPEED_WANDER_M_PER_S
+                / LINE_WANDER_TIME_S,
+            manoeuvre_accel_psd_m2_s3: TURN_SPEED_CHANGE_M_PER_S * TURN_SPEED_CHANGE_M_PER_S
+                / TURN_TIME_S,
+            quiet_sojourn_s: LINE_TIME_S,
+            manoeuvre_sojourn_s: TURN_TIME_S,
+            gnss_velocity_sigma_m_per_s: 0.05,
             gate_chi2: -2.0 * 1e-4f64.ln(),
             initial_speed_sigma_m_per_s: 1.0,
             gnss_variance_m2: 0.011 * 0.011,
@@ -198,6 +239,9 @@ impl FollowerConfig {
             ("hull.max_forward_n", h.max_forward_n),
             ("hull.max_reverse_n", h.max_reverse_n),
             ("accel_psd_m2_s3", self.accel_psd_m2_s3),
+            ("manoeuvre_accel_psd_m2_s3", self.manoeuvre_accel_psd_m2_s3),
+            ("quiet_sojourn_s", self.quiet_sojourn_s),
+            ("manoeuvre_sojourn_s", self.manoeuvre_sojourn_s),
             ("gate_chi2", self.gate_chi2),
             (
                 "initial_speed_sigma_m_per_s",
@@ -225,6 +269,10 @@ impl FollowerConfig {
             ("hull.yaw_drag[0]", h.yaw_drag[0]),
             ("hull.yaw_drag[1]", h.yaw_drag[1]),
             ("gnss_variance_m2", self.gnss_variance_m2),
+            (
+                "gnss_velocity_sigma_m_per_s",
+                self.gnss_velocity_sigma_m_per_s,
+            ),
             ("lead_s", self.lead_s),
             ("velocity_gain", self.velocity_gain),
             ("velocity_integral_per_s", self.velocity_integral_per_s),
@@ -331,6 +379,12 @@ pub struct FollowerTerms {
     pub astern: bool,
     /// Authority factor (1 following, ramping to 0 in slow-down).
     pub authority: f64,
+    /// Capturing: the buoy has not yet reached the UUV since the track
+    /// started (surge before yaw below 45° of heading error).
+    pub capturing: bool,
+    /// Probability that the UUV is turning (the target filter's
+    /// manoeuvring regime).
+    pub manoeuvre_probability: f64,
 }
 
 /// One update's result.
@@ -364,6 +418,7 @@ pub struct Follower {
     last_fix_time_s: Option<f64>,
     last_fix_received_s: Option<f64>,
     last_thrust_n: [f64; 2],
+    captured: bool,
 }
 
 fn wrap_pi(a: f64) -> f64 {
@@ -410,8 +465,13 @@ impl Follower {
     pub fn new(config: FollowerConfig) -> Result<Self, FollowerConfigError> {
         config.validate()?;
         Ok(Follower {
-            filter: TargetFilter::new(
-                config.accel_psd_m2_s3,
+            filter: TargetFilter::interacting(
+                ManoeuvreModel {
+                    quiet_accel_psd_m2_s3: config.accel_psd_m2_s3,
+                    manoeuvre_accel_psd_m2_s3: config.manoeuvre_accel_psd_m2_s3,
+                    quiet_sojourn_s: config.quiet_sojourn_s,
+                    manoeuvre_sojourn_s: config.manoeuvre_sojourn_s,
+                },
                 config.gate_chi2,
                 config.initial_speed_sigma_m_per_s,
             ),
@@ -423,6 +483,7 @@ impl Follower {
             last_fix_time_s: None,
             last_fix_received_s: None,
             last_thrust_n: [0.0; 2],
+            captured: false,
         })
     }
 
@@ -446,6 +507,7 @@ impl Follower {
         self.last_fix_time_s = None;
         self.last_fix_received_s = None;
         self.last_thrust_n = [0.0; 2];
+        self.captured = false;
     }
 
     fn zero(&mut self, mode: FollowerMode, fix_use: Option<FixUse>, dt: f64) -> FollowerOutput {
@@ -523,6 +585,8 @@ impl Follower {
         let lost = since_fix > c.coast_s + c.slowdown_s;
         if !nav_ok || !self.filter.is_initialized() || lost {
             self.integral = [0.0; 2];
+            // A track found again starts with a capture.
+            self.captured = false;
             return self.zero(FollowerMode::Wait, fix_use, dt);
         }
         let (mode, authority) = if since_fix <= 1e-9 {
@@ -590,6 +654,21 @@ impl Follower {
             }
         }
         let imax = c.velocity_integral_max_m_per_s;
+        // While at the limit, a heading that has not yet turned onto `w`
+        // makes a ground-velocity error across it that is the turn's lag,
+        // not the current: the integral learns only while the misalignment
+        // (ahead or astern) is within asin(σ_v / v_max), where the error it
+        // makes is below the GNSS velocity noise.
+        if w_saturated {
+            let off = wrap_pi(w[1].atan2(w[0]) - input.heading_rad).abs();
+            let off = off.min(core::f64::consts::PI - off);
+            let aligned_within = (c.gnss_velocity_sigma_m_per_s / c.max_speed_m_per_s)
+                .min(1.0)
+                .asin();
+            if off > aligned_within {
+                learn = [0.0; 2];
+            }
+        }
         for (i, ei) in learn.iter().enumerate() {
             self.integral[i] =
                 (self.integral[i] + c.velocity_integral_per_s * ei * dt).clamp(-imax, imax);
@@ -629,13 +708,31 @@ impl Follower {
         let n_nm = h.yaw_drag[0] * yaw_ref
             + h.yaw_drag[1] * yaw_ref * yaw_ref.abs()
             + h.yaw_inertia_kg_m2 * c.yaw_loop_per_s * (yaw_ref - input.yaw_rate_rad_s);
-        // Allocation, yaw first: T_L − T_R = N/arm, T_L + T_R = X.
+        // Allocation: T_L − T_R = N/arm, T_L + T_R = X. Yaw first at the
+        // limit (the heading that keeps the motion along the bow), except
+        // while capturing: until the buoy first reaches the UUV (the first
+        // update whose demand is within the speed limit) the task is the
+        // shortest time to reach it, and while the heading error is below
+        // 45° the motion along the course exceeds the motion across it
+        // (cos > sin), so surge goes first and the turn takes what is left.
+        if !w_saturated {
+            self.captured = true;
+        }
+        let capturing = !self.captured;
         let half_diff = n_nm / (2.0 * h.arm_m);
-        let max_diff = h.max_forward_n.min(h.max_reverse_n);
-        let d = half_diff.clamp(-max_diff, max_diff);
-        let lo = -h.max_reverse_n + d.abs();
-        let hi = h.max_forward_n - d.abs();
-        let half_sum = (0.5 * x_n).clamp(lo, hi);
+        let surge_first =
+            capturing && wrap_pi(heading_ref - psi).abs() < core::f64::consts::FRAC_PI_4;
+        let (half_sum, d) = if surge_first {
+            let hs = (0.5 * x_n).clamp(-h.max_reverse_n, h.max_forward_n);
+            let room = (h.max_forward_n - hs).min(hs + h.max_reverse_n).max(0.0);
+            (hs, half_diff.clamp(-room, room))
+        } else {
+            let max_diff = h.max_forward_n.min(h.max_reverse_n);
+            let d = half_diff.clamp(-max_diff, max_diff);
+            let lo = -h.max_reverse_n + d.abs();
+            let hi = h.max_forward_n - d.abs();
+            ((0.5 * x_n).clamp(lo, hi), d)
+        };
         let want = [half_sum + d, half_sum - d];
         let thrust_n = self.rate_limit(want, dt);
         let saturated = d != half_diff
@@ -658,6 +755,8 @@ impl Follower {
                 heading_ref_rad: heading_ref,
                 astern: self.astern,
                 authority,
+                capturing,
+                manoeuvre_probability: self.filter.manoeuvre_probability(),
             },
         }
     }
@@ -746,6 +845,40 @@ mod tests {
         let o = f.update(&input(0.2, Some([-5.0, 0.0])));
         assert!(o.terms.astern && o.surge_m_per_s < 0.0, "{o:?}");
         assert!(o.yaw_rate_rad_s.abs() < 1e-9, "{o:?}");
+    }
+
+    #[test]
+    fn captures_surge_first_then_holds_heading_first() {
+        // UUV 6 m away, 30° to starboard: while capturing, both thrusters
+        // push forward (surge first below 45°) and the turn gets the rest.
+        let bearing = 30f64.to_radians();
+        let far = [6.0 * bearing.cos(), 6.0 * bearing.sin()];
+        let mut c = FollowerConfig::for_hull(hull());
+        c.max_thrust_rate_n_per_s = 1e6;
+        let mut f = Follower::new(c).unwrap();
+        f.update(&input(0.0, Some(far)));
+        let o = f.update(&input(0.2, Some(far)));
+        assert!(o.terms.capturing, "{o:?}");
+        assert!(o.thrust_n[0] > 0.0 && o.thrust_n[1] > 0.0, "{o:?}");
+        assert!(o.thrust_n[0] > o.thrust_n[1], "turning to starboard: {o:?}");
+        // Once it has been within its speed limit (the buoy next to the
+        // UUV), the capture is over: the same far, off-heading demand (the
+        // buoy's GNSS now 6 m away again) turns first.
+        let mut f = Follower::new(c).unwrap();
+        let beside = |t: f64, buoy: [f64; 2]| FollowerInput {
+            position_ned_m: buoy,
+            ..input(t, Some(far))
+        };
+        f.update(&beside(0.0, [far[0] - 0.05, far[1]]));
+        let o = f.update(&beside(0.2, [far[0] - 0.05, far[1]]));
+        assert!(!o.terms.capturing, "{o:?}");
+        let o = f.update(&beside(0.4, [0.0, 0.0]));
+        assert_eq!(o.fix_use, Some(FixUse::Updated));
+        assert!(!o.terms.capturing, "{o:?}");
+        assert!(
+            o.thrust_n[0] > 0.0 && o.thrust_n[1] < 0.0,
+            "yaw first: the thrusters turn the hull ({o:?})"
+        );
     }
 
     #[test]

@@ -34,5 +34,5 @@ pub use state::{
     ControlInput, ControlOutput, ControlState, ControlTerms, LinkStatus, Measurement, RejectReason,
     RelativeFix, Transition, TransitionReason,
 };
-pub use target::{FixUse, TargetEstimate, TargetFilter, TargetFix};
+pub use target::{FixUse, ManoeuvreModel, TargetEstimate, TargetFilter, TargetFix};
 pub use track::HorizontalModel;
