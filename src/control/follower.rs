@@ -4,8 +4,9 @@
 //!
 //! Where ATC-NTP turns toward the UUV and drives over it with a PID on the
 //! range-derived distance (Eq. (8)–(11)), the follower
-//! 1. estimates the UUV's NED position and velocity with a
-//!    constant-velocity Kalman filter fed with each fix and its covariance
+//! 1. estimates the UUV's NED position and velocity with two
+//!    constant-velocity Kalman filters (a survey line, a turn) mixed by the
+//!    interacting multiple model and fed with each fix and its covariance
 //!    ([`super::target::TargetFilter`]);
 //! 2. predicts the UUV over the ping latency (the fix is valid at the
 //!    emission time, one ping before the decision) plus an actuation lead;
@@ -19,15 +20,19 @@
 //!    velocity it steers for is `w = v_ref + I + k_v·(v_ref − v_gnss)`
 //!    (limited to `max_speed_m_per_s`) with `İ = k_i·(v_ref − v_gnss)`, so
 //!    `I` learns minus the current; while `w` is at the limit, the integral
-//!    does not learn the part of the error along it (anti-windup);
+//!    does not learn the part of the error along it (anti-windup), and
+//!    nothing while the hull has not yet turned onto `w` (a turn's lag is
+//!    not a current);
 //! 5. points the hull along `w` (or against it, driving astern, when that
 //!    is the shorter turn) and asks for the surge speed `w·bow`; below
 //!    `hold_heading_below_m_per_s` it holds its heading instead of
 //!    turning toward a direction that is mostly noise;
 //! 6. turns surge speed and yaw rate into the two thrusts with the hull's
 //!    steady-state drag (feed-forward) plus a proportional term on the
-//!    measured surge speed and gyro yaw rate, yaw first at the limit, and
-//!    limits each thrust and its rate of change.
+//!    measured surge speed and gyro yaw rate, yaw first at the limit
+//!    (surge first below 45° of heading error while capturing: until the
+//!    buoy first reaches the UUV), and limits each thrust and its rate of
+//!    change.
 //!
 //! Heading and the array: the three hydrophones sit 120° apart on a circle,
 //! so the carrier-phase fix has the same geometry (the same HDOP) at every
