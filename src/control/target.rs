@@ -126,17 +126,7 @@ fn propagate(m: &Cv, q: f64, dt: f64) -> Cv {
     }
     f[0][2] = dt;
     f[1][3] = dt;
-    let fp = mat_mul(&f, &m.p);
-    let mut pp = [[0.0; 4]; 4];
-    for i in 0..4 {
-        for j in 0..4 {
-            let mut s = 0.0;
-            for k in 0..4 {
-                s += fp[i][k] * f[j][k];
-            }
-            pp[i][j] = s;
-        }
-    }
+    let mut pp = mul_transposed(&mat_mul(&f, &m.p), &f);
     let (q11, q12, q22) = (q * dt * dt * dt / 3.0, q * dt * dt / 2.0, q * dt);
     for a in 0..2 {
         pp[a][a] += q11;
@@ -203,17 +193,11 @@ fn kalman_update(m: &Cv, inn: &Innovation, r: &[[f64; 2]; 2]) -> Cv {
         a[i][0] -= k[i][0];
         a[i][1] -= k[i][1];
     }
-    let ap = mat_mul(&a, pp);
-    let mut p = [[0.0; 4]; 4];
-    for i in 0..4 {
-        for j in 0..4 {
-            let mut v = 0.0;
-            for l in 0..4 {
-                v += ap[i][l] * a[j][l];
-            }
-            let kr = k[i][0] * (r[0][0] * k[j][0] + r[0][1] * k[j][1])
+    let mut p = mul_transposed(&mat_mul(&a, pp), &a);
+    for (i, row) in p.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v += k[i][0] * (r[0][0] * k[j][0] + r[0][1] * k[j][1])
                 + k[i][1] * (r[1][0] * k[j][0] + r[1][1] * k[j][1]);
-            p[i][j] = v + kr;
         }
     }
     Cv { x, p }
@@ -259,6 +243,17 @@ pub struct TargetFilter {
 /// probability `p_fa³` (1e-12 at the default 1e-4), so the target has
 /// manoeuvred beyond the model (or the filter diverged).
 pub const RESTART_AFTER_GATED: u32 = 3;
+
+/// `a · bᵀ`.
+fn mul_transposed(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
+    let mut c = [[0.0; 4]; 4];
+    for (ci, ai) in c.iter_mut().zip(a) {
+        for (cij, bj) in ci.iter_mut().zip(b) {
+            *cij = ai.iter().zip(bj).map(|(x, y)| x * y).sum();
+        }
+    }
+    c
+}
 
 fn mat_mul(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
     let mut c = [[0.0; 4]; 4];
