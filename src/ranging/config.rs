@@ -105,6 +105,11 @@ pub struct DetectionConfig {
     /// other channels point to, dB (lower than `threshold_db`: the band is a
     /// few coarse lags wide, not the whole window).
     pub confirm_threshold_db: f32,
+    /// Pass every channel through the in-band front end
+    /// (`ranging::front_end`: a zero-phase high-pass one carrier period
+    /// long, so ship noise below a few kHz never reaches the noise estimate
+    /// or the fits). Tone pulses only; a chirp is never filtered.
+    pub in_band_front_end: bool,
 }
 
 impl Default for DetectionConfig {
@@ -132,6 +137,7 @@ impl Default for DetectionConfig {
             combine_channels: true,
             combined_threshold_db: 14.5,
             confirm_threshold_db: 8.0,
+            in_band_front_end: true,
         }
     }
 }

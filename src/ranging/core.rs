@@ -14,6 +14,7 @@ use super::combine::Combiner;
 use super::config::RangingConfig;
 use super::decide::{Decider, View, Window};
 use super::error::RangingError;
+use super::front_end::FrontEnd;
 use super::joint::{decide_ping, Memory};
 use super::record::{PingRecord, CHANNELS};
 use super::shape::{PulseShape, ShapeEstimate, ShapeEstimator};
@@ -53,14 +54,18 @@ fn from_i16(x: i16) -> f32 {
 struct Channel {
     raw: Vec<f32>,
     raw_base: i64,
+    /// The front end's output (`ranging::front_end`), sample `n` at index
+    /// `n − raw_base` as in `raw`; `delay` samples shorter.
+    fil: Vec<f32>,
     coarse: Vec<f32>,
     coarse_base: i64,
 }
 
 impl Channel {
-    fn view(&self) -> View<'_> {
+    /// The decider's view: the filtered samples when `filtered`.
+    fn view(&self, filtered: bool) -> View<'_> {
         View {
-            raw: &self.raw,
+            raw: if filtered { &self.fil } else { &self.raw },
             raw_base: self.raw_base,
             coarse: &self.coarse,
             coarse_base: self.coarse_base,
@@ -98,6 +103,10 @@ pub struct RangingCore {
     /// The shape check's allowance while the initial template is in use
     /// (`ShapeEstimator::learning_tolerance`).
     learning_tolerance: f64,
+    /// The in-band front end of each channel (`ranging::front_end`).
+    front: [FrontEnd; CHANNELS],
+    /// Scratch of [`FrontEnd::noise_below_band`].
+    test: Vec<f64>,
 }
 
 /// `config` with the shape check's allowance raised to `tolerance`.
@@ -175,18 +184,30 @@ impl RangingCore {
             decider.set_waveform(&learning(&config, learning_tolerance), &coarse, &mut unit);
         }
         let combiner = Combiner::new(&config, &decider);
+        let front = FrontEnd::new(
+            &config.waveform,
+            config.sample_rate_hz,
+            config.detection.clip_level,
+            config.detection.in_band_front_end,
+            BLOCK,
+        );
         let step = coarse.step() as i64;
         let span = coarse.span() as i64;
+        // The front end's delay: windows complete that many frames later,
+        // so the raw and coarse buffers hold that much more.
+        let delay = front.delay() as i64;
         let wspan = (config.window_len_s * config.sample_rate_hz).ceil() as i64 + 2;
         let pad = (decider.pre_raw + span + 8 + 3) / 4 * 4;
         let cap_raw =
-            (wspan + decider.pre_raw + decider.post_raw + span + step + BLOCK as i64 + 64) as usize;
+            (wspan + decider.pre_raw + decider.post_raw + span + step + BLOCK as i64 + 64 + delay)
+                as usize;
         let cap_coarse =
-            ((wspan + decider.post_raw + pad + span + BLOCK as i64) / step + 32) as usize;
+            ((wspan + decider.post_raw + pad + span + BLOCK as i64 + delay) / step + 32) as usize;
         // Built one by one: `Vec::clone` would not keep the capacity.
         let chan = || Channel {
             raw: Vec::with_capacity(cap_raw.max(pad as usize)),
             raw_base: 0,
+            fil: Vec::with_capacity(cap_raw.max(pad as usize)),
             coarse: Vec::with_capacity(cap_coarse),
             coarse_base: 0,
         };
@@ -215,6 +236,8 @@ impl RangingCore {
             initial_waveform: config.waveform,
             unit,
             learning_tolerance,
+            front: [front.clone(), front.clone(), front],
+            test: Vec::with_capacity(FrontEnd::test_scratch_len()),
         };
         core.reset();
         Ok(core)
@@ -259,6 +282,8 @@ impl RangingCore {
         for ch in &mut self.chans {
             ch.raw.clear();
             ch.raw.resize(self.pad as usize, 0.0);
+            ch.fil.clear();
+            ch.fil.resize(self.pad as usize, 0.0);
             ch.raw_base = -self.pad;
             ch.coarse.clear();
             ch.coarse_base = ch.raw_base.div_euclid(step);
@@ -267,6 +292,9 @@ impl RangingCore {
         self.window = window_for(&self.config, self.first_ping);
         self.carry_len = 0;
         self.memory = Memory::default();
+        for f in &mut self.front {
+            f.reset();
+        }
         if let Some(est) = &mut self.shape {
             est.reset();
             self.config.waveform = self.initial_waveform;
@@ -369,6 +397,12 @@ impl RangingCore {
         }
     }
 
+    /// Samples stored per channel: the frames pushed less the front end's
+    /// delay (output `n` of the front end needs input `n + delay`).
+    fn stored(&self) -> i64 {
+        self.frames as i64 - self.front[0].delay() as i64
+    }
+
     /// Ingests `total` frames in blocks that end exactly where the pending
     /// window becomes complete; `fill(ch, from, to, out)` appends frames
     /// `[from, to)` of channel `ch` to `out`.
@@ -380,18 +414,20 @@ impl RangingCore {
     ) {
         let mut done = 0;
         loop {
-            while self.frames as i64 >= self.window.n1 + self.decider.post_raw {
+            while self.stored() >= self.window.n1 + self.decider.post_raw {
                 self.finish_window(sink);
             }
             if done == total {
                 break;
             }
-            let until =
-                (self.window.n1 + self.decider.post_raw - self.frames as i64).max(1) as usize;
+            let until = (self.window.n1 + self.decider.post_raw - self.stored()).max(1) as usize;
             let take = (total - done).min(until).min(BLOCK);
             for ch in 0..CHANNELS {
                 self.make_room(ch, take);
-                fill(ch, done, done + take, &mut self.chans[ch].raw);
+                let c = &mut self.chans[ch];
+                let from = c.raw.len();
+                fill(ch, done, done + take, &mut c.raw);
+                self.front[ch].process(&c.raw[from..], &mut c.fil);
             }
             self.frames += take as u64;
             for ch in 0..CHANNELS {
@@ -405,6 +441,7 @@ impl RangingCore {
     fn make_room(&mut self, ch: usize, incoming: usize) {
         let step = self.coarse.step() as i64;
         let (qa, _) = self.decider.lag_range(&self.window);
+        let self_frames = self.frames as i64;
         let chan = &mut self.chans[ch];
         let c_next = chan.coarse_base + chan.coarse.len() as i64;
         if chan.raw.len() + incoming > self.cap_raw {
@@ -412,10 +449,13 @@ impl RangingCore {
             let drop = (keep - chan.raw_base).clamp(0, chan.raw.len() as i64) as usize;
             chan.raw.copy_within(drop.., 0);
             chan.raw.truncate(chan.raw.len() - drop);
+            let fdrop = drop.min(chan.fil.len());
+            chan.fil.copy_within(fdrop.., 0);
+            chan.fil.truncate(chan.fil.len() - fdrop);
             chan.raw_base += drop as i64;
         }
         let span = self.coarse.span() as i64;
-        let q_last = (self.frames as i64 + incoming as i64 - span).div_euclid(step);
+        let q_last = (self_frames + incoming as i64 - span).div_euclid(step);
         let new_coarse = (q_last - c_next + 1).max(0) as usize;
         if chan.coarse.len() + new_coarse > self.cap_coarse {
             let keep = (qa - 2).min(c_next);
@@ -455,7 +495,22 @@ impl RangingCore {
     /// Decides the pending window on all channels and emits its record.
     fn finish_window(&mut self, sink: &mut impl FnMut(&PingRecord)) {
         let w = self.window;
-        let views = [0, 1, 2].map(|ch| self.chans[ch].view());
+        // Per channel: the front end's samples when the window holds noise
+        // below the pulse's band (`FrontEnd::noise_below_band`), else the
+        // raw ones. The coarse outputs are the raw samples' either way.
+        let mut filtered = [false; CHANNELS];
+        for (ch, f) in filtered.iter_mut().enumerate() {
+            let c = &self.chans[ch];
+            *f = self.front[ch].noise_below_band(
+                &c.raw,
+                &c.fil,
+                c.raw_base,
+                w.n0,
+                w.n1,
+                &mut self.test,
+            );
+        }
+        let views = [0, 1, 2].map(|ch| self.chans[ch].view(filtered[ch]));
         let rec = decide_ping(
             &mut self.decider,
             &mut self.combiner,

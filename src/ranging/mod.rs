@@ -24,6 +24,7 @@ pub mod crb;
 mod decide;
 pub mod error;
 mod fit;
+mod front_end;
 pub mod gate;
 mod joint;
 pub mod naive;

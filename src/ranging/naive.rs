@@ -12,6 +12,7 @@ use super::config::RangingConfig;
 use super::core::{first_ping, sanitize, window_for};
 use super::decide::{Decider, View};
 use super::error::RangingError;
+use super::front_end::FrontEnd;
 use super::joint::{decide_ping, Memory};
 use super::record::{PingRecord, CHANNELS};
 
@@ -39,22 +40,42 @@ pub fn process(
     // Zeros before the first sample, as the streaming core keeps them, so
     // every region the decision reads lies inside the buffer.
     let pad = decider.pre_raw.max(0) as usize;
+    // The in-band front end by its definition (direct convolution in
+    // f64); its last `delay` samples need inputs after the capture, which
+    // the streaming core never has: windows end `delay` earlier.
+    let front = FrontEnd::new(
+        &config.waveform,
+        config.sample_rate_hz,
+        config.detection.clip_level,
+        config.detection.in_band_front_end,
+        1,
+    );
+    let delay = front.delay() as i64;
+    let pad_with = |c: &[f32]| -> Vec<f32> {
+        core::iter::repeat(0.0)
+            .take(pad)
+            .chain(c.iter().copied())
+            .collect()
+    };
     let raws: Vec<Vec<f32>> = channels
         .iter()
+        .map(|c| pad_with(&c.iter().map(|&x| sanitize(x)).collect::<Vec<f32>>()))
+        .collect();
+    let fils: Vec<Vec<f32>> = channels
+        .iter()
         .map(|c| {
-            core::iter::repeat(0.0)
-                .take(pad)
-                .chain(c.iter().map(|&x| sanitize(x)))
-                .collect()
+            let clean: Vec<f32> = c.iter().map(|&x| sanitize(x)).collect();
+            pad_with(&front.filter_whole(&clean))
         })
         .collect();
+    let mut test = Vec::with_capacity(FrontEnd::test_scratch_len());
     let mut combiner = Combiner::new(config, &decider);
     let mut memory = Memory::default();
     let mut out = Vec::new();
     let mut k = first_ping(config);
     loop {
         let w = window_for(config, k);
-        if w.n1 + decider.post_raw > n as i64 {
+        if w.n1 + decider.post_raw + delay > n as i64 {
             break;
         }
         let (qa, qb) = decider.lag_range(&w);
@@ -73,8 +94,13 @@ pub fn process(
                     .collect()
             })
             .collect();
+        let filtered: Vec<bool> = (0..CHANNELS)
+            .map(|ch| {
+                front.noise_below_band(&raws[ch], &fils[ch], -(pad as i64), w.n0, w.n1, &mut test)
+            })
+            .collect();
         let view = |ch: usize| View {
-            raw: &raws[ch],
+            raw: if filtered[ch] { &fils[ch] } else { &raws[ch] },
             raw_base: -(pad as i64),
             coarse: &coarse_vals[ch],
             coarse_base: q0,
