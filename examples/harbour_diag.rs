@@ -26,6 +26,10 @@ fn main() {
     let n: u64 = arg(&args, "--scenarios").unwrap_or(250);
     let seconds: f64 = arg(&args, "--seconds").unwrap_or(2.0);
     let verbose = args.iter().any(|a| a == "--verbose");
+    if let Some(secs) = arg::<f64>(&args, "--speed") {
+        speed(seed, secs);
+        return;
+    }
     if let Some(lo) = arg::<f64>(&args, "--highpass") {
         let hi: f64 = arg(&args, "--to").unwrap_or(2.0 * lo);
         let ship_only = args.iter().any(|a| a == "--ship-only");
@@ -34,7 +38,10 @@ fn main() {
         let fe = !args.iter().any(|a| a == "--fe-off");
         let class: String = arg(&args, "--class").unwrap_or("harbour".into());
         let mut ratio = Vec::new();
-        for i in (0..n).filter(|&i| SweepScenario::draw(seed, i).class.name() == class) {
+        let only: Option<u64> = arg(&args, "--index");
+        for i in (0..n).filter(|&i| {
+            SweepScenario::draw(seed, i).class.name() == class && only.map_or(true, |o| o == i)
+        }) {
             let mut sc = SweepScenario::draw(seed, i);
             if ship_only {
                 sc.config.shrimp = None;
@@ -61,6 +68,7 @@ fn main() {
         println!("{class}, high-pass {lo}-{hi} Hz, front end {fe}: {d}/{e} = {:.1} % detected, {f} false, p95 {:.2} cm, RMSE/CRB {rr:.2}", 100.0 * d as f64 / e as f64, p95 * 100.0);
         return;
     }
+    let only_drawn = args.iter().any(|a| a == "--drawn");
     let variants: [Variant; 7] = [
         ("as drawn", |_| {}),
         ("no ship", |s| s.config.ship = None),
@@ -89,7 +97,7 @@ fn main() {
     );
     println!("| variant | fixes | detected | false (> {FALSE_FIX_M} m) | p95 cm | invented |");
     println!("|---|---|---|---|---|---|");
-    for (name, modify) in variants {
+    for (name, modify) in variants.into_iter().take(if only_drawn { 1 } else { 7 }) {
         let (mut det, mut exp, mut false_fixes, mut inv) = (0, 0, 0, 0);
         let mut errs: Vec<f64> = Vec::new();
         for &i in &indices {
@@ -104,10 +112,11 @@ fn main() {
                     errs.extend(s.errors_m.iter().map(|e| e.abs()));
                     if verbose {
                         println!(
-                            "  {name:11} #{i:4}: {}/{} detected, {} false: {}",
+                            "  {name:11} #{i:4}: {}/{} detected, {} false, {} invented: {}",
                             s.detected,
                             s.expected,
                             s.false_fixes,
+                            s.invented,
                             sc.describe()
                         );
                     }
@@ -193,6 +202,11 @@ pub fn run_filtered(
             continue;
         };
         if !t.emitted {
+            for (ch, a) in r.channels.iter().enumerate() {
+                if let Some(a) = a {
+                    println!("    invented: ping {} channel {ch}: range {:.2} m, snr {:.1} dB, quality {:?}", r.ping, a.range_m, a.snr_db, a.quality);
+                }
+            }
             continue;
         }
         for (ch, a) in r.channels.iter().enumerate() {
@@ -207,4 +221,44 @@ pub fn run_filtered(
     }
     let crb = truths.first().map_or(f64::INFINITY, |t| sc.crb_m(t));
     (exp, det, fal, errs, crb)
+}
+
+/// Core throughput with the front end on and off: scenario `seed`/`index 0`
+/// (open water) rendered for `secs` s at each rate, pushed in 4096-frame
+/// blocks, best of 3, as multiples of real time.
+fn speed(seed: u64, secs: f64) {
+    use tracking_buoy::ranging::RangingCore;
+    use tracking_buoy::synth::{frames_for, CaptureSynth};
+    for index in [0u64, 3] {
+        let sc = SweepScenario::draw(seed, index);
+        let cfg = sc.config;
+        let total = frames_for(secs, cfg.sample_rate_hz) as usize;
+        let mut x = [vec![0f32; total], vec![0f32; total], vec![0f32; total]];
+        {
+            let mut synth = CaptureSynth::new(cfg).unwrap();
+            let [a, b, c] = &mut x;
+            synth.render(a, b, c, &mut |_| {}).unwrap();
+        }
+        for fe in [false, true] {
+            let mut rc = cfg.ranging_config();
+            rc.detection.in_band_front_end = fe;
+            let mut best = f64::INFINITY;
+            for _ in 0..3 {
+                let mut core = RangingCore::new(rc).unwrap();
+                let t0 = std::time::Instant::now();
+                let mut n = 0;
+                for at in (0..total).step_by(4096) {
+                    let e = (at + 4096).min(total);
+                    core.push_planar_f32(&x[0][at..e], &x[1][at..e], &x[2][at..e], &mut |_| n += 1)
+                        .unwrap();
+                }
+                best = best.min(t0.elapsed().as_secs_f64());
+            }
+            println!(
+                "{}: front end {fe}: {:.0}x real time",
+                sc.describe(),
+                secs / best
+            );
+        }
+    }
 }

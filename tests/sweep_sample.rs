@@ -84,14 +84,16 @@ const OVERHEAD: Levels = Levels {
     max_max_m: 2.16,
     max_rmse_over_crb: 3.30,
 };
-/// Harbour. Measured: detection 67.98 %, 44 false, p95 2.14 m, max
-/// 19.68 m, RMSE/CRB 261.
+/// Harbour. Measured: detection 98.60 % (1201 of 1218), 12 false, p95
+/// 8.47 cm, max 9.49 m, RMSE/CRB 16.0, 0 invented, with the in-band front
+/// end (`ranging::front_end`; before it 67.98 %, 44 false, p95 2.14 m, max
+/// 19.68 m, RMSE/CRB 261).
 const HARBOUR: Levels = Levels {
-    min_detection: 0.659,
-    max_false_fixes: 51,
-    max_p95_m: 2.67,
-    max_max_m: 24.6,
-    max_rmse_over_crb: 327.0,
+    min_detection: 0.966,
+    max_false_fixes: 15,
+    max_p95_m: 0.106,
+    max_max_m: 11.9,
+    max_rmse_over_crb: 20.0,
 };
 /// Clipped (1–4× full scale, int16). Measured: detection 100.00 %, 0 false,
 /// p95 2.97 cm, max 12.68 cm, RMSE/CRB (censored-data bound) 1.40.

@@ -54,9 +54,15 @@ fn from_i16(x: i16) -> f32 {
 struct Channel {
     raw: Vec<f32>,
     raw_base: i64,
-    /// The front end's output (`ranging::front_end`), sample `n` at index
-    /// `n − raw_base` as in `raw`; `delay` samples shorter.
+    /// The front end's output over the pending window's region
+    /// (`ranging::front_end`), computed when the window needs it.
     fil: Vec<f32>,
+    /// Absolute index of `fil[0]`.
+    fil_base: i64,
+    /// The coarse outputs of `fil` (every lag whose samples it holds).
+    cfil: Vec<f32>,
+    /// Lag of `cfil[0]`.
+    cfil_base: i64,
     coarse: Vec<f32>,
     coarse_base: i64,
 }
@@ -66,9 +72,17 @@ impl Channel {
     fn view(&self, filtered: bool) -> View<'_> {
         View {
             raw: if filtered { &self.fil } else { &self.raw },
-            raw_base: self.raw_base,
-            coarse: &self.coarse,
-            coarse_base: self.coarse_base,
+            raw_base: if filtered {
+                self.fil_base
+            } else {
+                self.raw_base
+            },
+            coarse: if filtered { &self.cfil } else { &self.coarse },
+            coarse_base: if filtered {
+                self.cfil_base
+            } else {
+                self.coarse_base
+            },
         }
     }
 }
@@ -103,8 +117,9 @@ pub struct RangingCore {
     /// The shape check's allowance while the initial template is in use
     /// (`ShapeEstimator::learning_tolerance`).
     learning_tolerance: f64,
-    /// The in-band front end of each channel (`ranging::front_end`).
-    front: [FrontEnd; CHANNELS],
+    /// The in-band front end (`ranging::front_end`), run on a window's
+    /// region when its test finds noise below the pulse's band.
+    front: FrontEnd,
     /// Scratch of [`FrontEnd::noise_below_band`].
     test: Vec<f64>,
 }
@@ -197,7 +212,7 @@ impl RangingCore {
         // so the raw and coarse buffers hold that much more.
         let delay = front.delay() as i64;
         let wspan = (config.window_len_s * config.sample_rate_hz).ceil() as i64 + 2;
-        let pad = (decider.pre_raw + span + 8 + 3) / 4 * 4;
+        let pad = (decider.pre_raw + delay + span + 8 + 3) / 4 * 4;
         let cap_raw =
             (wspan + decider.pre_raw + decider.post_raw + span + step + BLOCK as i64 + 64 + delay)
                 as usize;
@@ -207,7 +222,10 @@ impl RangingCore {
         let chan = || Channel {
             raw: Vec::with_capacity(cap_raw.max(pad as usize)),
             raw_base: 0,
-            fil: Vec::with_capacity(cap_raw.max(pad as usize)),
+            fil: Vec::with_capacity(cap_raw),
+            fil_base: 0,
+            cfil: Vec::with_capacity(cap_coarse),
+            cfil_base: 0,
             coarse: Vec::with_capacity(cap_coarse),
             coarse_base: 0,
         };
@@ -236,7 +254,7 @@ impl RangingCore {
             initial_waveform: config.waveform,
             unit,
             learning_tolerance,
-            front: [front.clone(), front.clone(), front],
+            front,
             test: Vec::with_capacity(FrontEnd::test_scratch_len()),
         };
         core.reset();
@@ -283,7 +301,6 @@ impl RangingCore {
             ch.raw.clear();
             ch.raw.resize(self.pad as usize, 0.0);
             ch.fil.clear();
-            ch.fil.resize(self.pad as usize, 0.0);
             ch.raw_base = -self.pad;
             ch.coarse.clear();
             ch.coarse_base = ch.raw_base.div_euclid(step);
@@ -292,9 +309,6 @@ impl RangingCore {
         self.window = window_for(&self.config, self.first_ping);
         self.carry_len = 0;
         self.memory = Memory::default();
-        for f in &mut self.front {
-            f.reset();
-        }
         if let Some(est) = &mut self.shape {
             est.reset();
             self.config.waveform = self.initial_waveform;
@@ -400,7 +414,7 @@ impl RangingCore {
     /// Samples stored per channel: the frames pushed less the front end's
     /// delay (output `n` of the front end needs input `n + delay`).
     fn stored(&self) -> i64 {
-        self.frames as i64 - self.front[0].delay() as i64
+        self.frames as i64 - self.front.delay() as i64
     }
 
     /// Ingests `total` frames in blocks that end exactly where the pending
@@ -424,10 +438,7 @@ impl RangingCore {
             let take = (total - done).min(until).min(BLOCK);
             for ch in 0..CHANNELS {
                 self.make_room(ch, take);
-                let c = &mut self.chans[ch];
-                let from = c.raw.len();
-                fill(ch, done, done + take, &mut c.raw);
-                self.front[ch].process(&c.raw[from..], &mut c.fil);
+                fill(ch, done, done + take, &mut self.chans[ch].raw);
             }
             self.frames += take as u64;
             for ch in 0..CHANNELS {
@@ -442,16 +453,14 @@ impl RangingCore {
         let step = self.coarse.step() as i64;
         let (qa, _) = self.decider.lag_range(&self.window);
         let self_frames = self.frames as i64;
+        let delay = self.front.delay() as i64;
         let chan = &mut self.chans[ch];
         let c_next = chan.coarse_base + chan.coarse.len() as i64;
         if chan.raw.len() + incoming > self.cap_raw {
-            let keep = (self.window.n0 - self.decider.pre_raw).min(c_next * step);
+            let keep = (self.window.n0 - self.decider.pre_raw - delay).min(c_next * step);
             let drop = (keep - chan.raw_base).clamp(0, chan.raw.len() as i64) as usize;
             chan.raw.copy_within(drop.., 0);
             chan.raw.truncate(chan.raw.len() - drop);
-            let fdrop = drop.min(chan.fil.len());
-            chan.fil.copy_within(fdrop.., 0);
-            chan.fil.truncate(chan.fil.len() - fdrop);
             chan.raw_base += drop as i64;
         }
         let span = self.coarse.span() as i64;
@@ -497,18 +506,38 @@ impl RangingCore {
         let w = self.window;
         // Per channel: the front end's samples when the window holds noise
         // below the pulse's band (`FrontEnd::noise_below_band`), else the
-        // raw ones. The coarse outputs are the raw samples' either way.
+        // raw ones, with the coarse outputs of the samples it reads.
         let mut filtered = [false; CHANNELS];
+        let (a, b) = (w.n0 - self.decider.pre_raw, w.n1 + self.decider.post_raw);
         for (ch, f) in filtered.iter_mut().enumerate() {
-            let c = &self.chans[ch];
-            *f = self.front[ch].noise_below_band(
-                &c.raw,
-                &c.fil,
-                c.raw_base,
-                w.n0,
-                w.n1,
-                &mut self.test,
-            );
+            let c = &mut self.chans[ch];
+            *f = self
+                .front
+                .noise_below_band(&c.raw, c.raw_base, w.n0, w.n1, &mut self.test);
+            if *f {
+                self.front
+                    .filter_region(&c.raw, c.raw_base, a, b, &mut c.fil);
+                c.fil_base = a;
+                // Its coarse outputs: every lag whose samples `fil` holds.
+                let (step, span) = (self.coarse.step() as i64, self.coarse.span() as i64);
+                let qlo = a.div_euclid(step) + (a.rem_euclid(step) != 0) as i64;
+                let qhi = (b - span).div_euclid(step);
+                c.cfil.clear();
+                c.cfil_base = qlo;
+                let mut q = qlo;
+                while q <= qhi {
+                    let count = ((qhi - q + 1) as usize).min(self.max_chunk);
+                    let len = c.cfil.len();
+                    c.cfil.resize(len + count, 0.0);
+                    self.coarse.compute(
+                        &c.fil[(q * step - a) as usize..],
+                        &mut c.cfil[len..],
+                        &mut self.sre,
+                        &mut self.sim,
+                    );
+                    q += count as i64;
+                }
+            }
         }
         let views = [0, 1, 2].map(|ch| self.chans[ch].view(filtered[ch]));
         let rec = decide_ping(

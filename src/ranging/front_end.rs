@@ -72,8 +72,10 @@ pub(crate) struct FrontEnd {
     /// Most inputs handled in one pass.
     block: usize,
     /// Threshold of [`FrontEnd::noise_below_band`] on the median share of
-    /// a segment's energy the front end removes (see `excess_threshold`).
+    /// a segment's energy below the band (see `excess_threshold`).
     excess_share: f64,
+    /// Taps of `L = B∘B` (2M − 1, the triangle), for the test.
+    tri: Vec<f32>,
 }
 
 /// Segments of a window tested by [`FrontEnd::noise_below_band`] (as the
@@ -86,8 +88,8 @@ const TEST_SEGMENT_LEN: usize = 64;
 /// captures keep the unfiltered samples in all but 1 window in 10 000.
 const TEST_Z: f64 = 3.719;
 
-/// The white-noise threshold of the removed-energy share (see
-/// [`FrontEnd::noise_below_band`]). The removed part is `g = δ − f` applied
+/// The white-noise threshold of the low-band energy share (see
+/// [`FrontEnd::noise_below_band`]). The low band is `g = L = B∘B` applied
 /// to the samples: in white noise its share of a segment's energy has mean
 /// `ρ = Σg²` and, as a quadratic form of Gaussian noise over `N` samples,
 /// the variance of a χ² with `ν = N·(Σg²)² / Σ_k R_g[k]²` degrees of freedom
@@ -96,10 +98,7 @@ const TEST_Z: f64 = 3.719;
 /// variance). The median of `S` segments has ≈ π/2 / S of one segment's
 /// variance, so the share exceeds
 /// `ρ·(1 + z·√(π/(2S))·√(2/ν + 2/N))` with probability ≈ 1e-4.
-fn excess_threshold(f: &[f64]) -> f64 {
-    let d = f.len() / 2;
-    let mut g: Vec<f64> = f.iter().map(|v| -v).collect();
-    g[d] += 1.0;
+fn excess_threshold(g: &[f64]) -> f64 {
     let rho: f64 = g.iter().map(|v| v * v).sum();
     let r2: f64 = (-(g.len() as i64) + 1..g.len() as i64)
         .map(|k| {
@@ -161,9 +160,17 @@ impl FrontEnd {
             s6: Vec::with_capacity(block),
             block,
             excess_share: f64::INFINITY,
+            tri: Vec::new(),
         };
         if m > 0 {
-            fe.excess_share = excess_threshold(&fe.impulse_response());
+            let tri: Vec<f64> = (0..2 * m - 1)
+                .map(|k| {
+                    (m - (k as i64 - (m as i64 - 1)).unsigned_abs() as usize) as f64
+                        / (m * m) as f64
+                })
+                .collect();
+            fe.excess_share = excess_threshold(&tri);
+            fe.tri = tri.iter().map(|&v| v as f32).collect();
         }
         fe.reset();
         fe
@@ -240,19 +247,27 @@ impl FrontEnd {
         let gain = self.gain;
         let start = out.len();
         let s4 = &self.s[3];
-        for i in first.min(n)..n {
-            let z = self.x[i] - 3.0 * s4[i] + 2.0 * self.s6[i];
-            out.push(z * gain);
-        }
+        let lo = first.min(n);
+        out.extend(
+            self.x[lo..n]
+                .iter()
+                .zip(&s4[lo..n])
+                .zip(&self.s6[lo..n])
+                .map(|((&x, &b4), &b6)| (x - 3.0 * b4 + 2.0 * b6) * gain),
+        );
         // Clipped inputs within ±d of an output: the input itself.
         let reach = 2 * d as i64;
-        for i in 0..n {
-            let at = self.seen as i64 + i as i64;
-            if self.x[d + i].abs() >= self.clip {
-                self.last_clip = at;
-            }
-            if i >= first && self.last_clip >= at - reach {
-                out[start + i - first] = self.x[i];
+        let clip = self.clip;
+        let any = self.x[d..d + n].iter().any(|v| v.abs() >= clip);
+        if any || self.last_clip >= self.seen as i64 - reach {
+            for i in 0..n {
+                let at = self.seen as i64 + i as i64;
+                if self.x[d + i].abs() >= clip {
+                    self.last_clip = at;
+                }
+                if i >= first && self.last_clip >= at - reach {
+                    out[start + i - first] = self.x[i];
+                }
             }
         }
         self.seen += n as u64;
@@ -268,67 +283,98 @@ impl FrontEnd {
         }
     }
 
+    /// Filters samples `[a, b)` of `raw` (sample `n` at index `n − base`;
+    /// it must hold `[a − delay, b + delay)`) into `out` (cleared; capacity
+    /// `b − a + delay` keeps it allocation-free): output `n` is filtered
+    /// sample `n`, the same value the streaming [`FrontEnd::process`] gives
+    /// whatever precedes `a − delay`.
+    pub fn filter_region(&mut self, raw: &[f32], base: i64, a: i64, b: i64, out: &mut Vec<f32>) {
+        out.clear();
+        let d = self.delay as i64;
+        let (from, to) = (a - d - base, b + d - base);
+        if b <= a || from < 0 || to as usize > raw.len() {
+            // Outside the buffer (the margins guarantee it is not): the raw
+            // samples, so nothing is invented.
+            let (f, t) = (
+                (a - base).max(0) as usize,
+                ((b - base).max(0) as usize).min(raw.len()),
+            );
+            out.extend_from_slice(&raw[f.min(t)..t]);
+            return;
+        }
+        self.reset();
+        self.process(&raw[from as usize..to as usize], out);
+        // Outputs `[a − d, a)` read zeros for the inputs before `a − d`.
+        let d = self.delay;
+        let len = out.len();
+        out.copy_within(d.min(len).., 0);
+        out.truncate(len.saturating_sub(d));
+    }
+
     /// Whether the window `[n0, n1)` holds noise below the pulse's band
     /// beyond the white floor's share (ship noise), so the decider should
-    /// read the filtered samples `fil` instead of the raw ones: the median,
-    /// over up to 10 segments of 64 samples spread over the window (those
+    /// read the filtered samples instead of the raw ones: the median, over
+    /// up to 10 segments of 64 samples spread over the window (those
     /// holding a clipped sample skipped), of the share of each segment's
-    /// raw energy that the front end removes, `Σ(x − y)² / Σx²`, above its
-    /// white-noise 1e-4 quantile (`excess_threshold`). Ship noise at even
-    /// the white floor's power puts most of it below the band (share ≈ 0.6
-    /// against ≈ 0.15–0.3 for white noise). In white noise the raw samples
-    /// are kept: the front end removes only noise that no statistic of the
-    /// decider needs gone, and reshapes the out-of-band content of a
-    /// rectangular pulse (its edges: 0.1–0.3 % of its energy moved into the
-    /// guards, enough to fail their test above ≈ 20 dB).
+    /// energy that the front end's low-pass `L = B∘B` passes,
+    /// `Σ(Lx)² / Σx²`, above its white-noise 1e-4 quantile
+    /// (`excess_threshold`; in white noise the share's mean is `Σ L_k²`,
+    /// 0.17 at M = 4). Ship noise at even the white floor's power, nearly
+    /// all of it where `L ≈ 1`, puts the share near 0.6. In white noise the
+    /// raw samples are kept: the front end removes only noise that no
+    /// statistic of the decider needs gone, and reshapes the out-of-band
+    /// content of a rectangular pulse (its edges: 0.1–0.3 % of its energy
+    /// moved into the guards, enough to fail their test above ≈ 20 dB).
     ///
-    /// `raw` and `fil` hold samples from absolute index `base` on; `scratch`
-    /// has capacity for [`TEST_SEGMENTS`] values (no allocation).
-    #[allow(clippy::too_many_arguments)]
+    /// `raw` holds samples from absolute index `base` on, including
+    /// `M − 1` before `n0`; `shares` (capacity
+    /// [`FrontEnd::test_scratch_len`]) is scratch (no allocation).
     pub fn noise_below_band(
         &self,
         raw: &[f32],
-        fil: &[f32],
         base: i64,
         n0: i64,
         n1: i64,
-        scratch: &mut Vec<f64>,
+        shares: &mut Vec<f64>,
     ) -> bool {
         if self.m == 0 {
             return false;
         }
         let len = n1 - n0;
-        let seg = TEST_SEGMENT_LEN as i64;
-        if len < seg {
+        let sl = TEST_SEGMENT_LEN as i64;
+        if len < sl {
             return false;
         }
-        let count = (TEST_SEGMENTS as i64).min(len / seg);
+        let h = (self.m - 1) as i64;
+        let count = (TEST_SEGMENTS as i64).min(len / sl);
         let spacing = len / count;
-        scratch.clear();
+        shares.clear();
         for k in 0..count {
-            let a = n0 + k * spacing - base;
-            if a < 0 || (a + seg) as usize > raw.len().min(fil.len()) {
+            let a = n0 + k * spacing;
+            let (ia, ib) = (a - h - base, a + sl + h - base);
+            if ia < 0 || ib as usize > raw.len() {
                 continue;
             }
-            let (a, b) = (a as usize, (a + seg) as usize);
-            let (x, y) = (&raw[a..b], &fil[a..b]);
+            let x = &raw[ia as usize..ib as usize];
             if x.iter().any(|v| v.abs() >= self.clip) {
                 continue;
             }
-            let (mut ex, mut er) = (0.0f64, 0.0f64);
-            for (&u, &v) in x.iter().zip(y) {
+            let (mut ex, mut el) = (0.0f64, 0.0f64);
+            for (i, w) in x.windows(self.tri.len()).enumerate() {
+                let l: f32 = w.iter().zip(&self.tri).map(|(&u, &t)| u * t).sum();
+                let u = x[i + h as usize];
                 ex += f64::from(u) * f64::from(u);
-                er += f64::from(u - v) * f64::from(u - v);
+                el += f64::from(l) * f64::from(l);
             }
-            if ex > 0.0 && scratch.len() < scratch.capacity() {
-                scratch.push(er / ex);
+            if ex > 0.0 && shares.len() < shares.capacity() {
+                shares.push(el / ex);
             }
         }
-        if scratch.is_empty() {
+        if shares.is_empty() {
             return false;
         }
-        let mid = scratch.len() / 2;
-        let (_, m, _) = scratch.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+        let mid = shares.len() / 2;
+        let (_, m, _) = shares.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
         *m > self.excess_share
     }
 

@@ -39,7 +39,6 @@ pub fn process(
     let step = coarse.step() as i64;
     // Zeros before the first sample, as the streaming core keeps them, so
     // every region the decision reads lies inside the buffer.
-    let pad = decider.pre_raw.max(0) as usize;
     // The in-band front end by its definition (direct convolution in
     // f64); its last `delay` samples need inputs after the capture, which
     // the streaming core never has: windows end `delay` earlier.
@@ -51,6 +50,8 @@ pub fn process(
         1,
     );
     let delay = front.delay() as i64;
+    // (The front end's test and region read `delay` samples before them.)
+    let pad = (decider.pre_raw + delay).max(0) as usize;
     let pad_with = |c: &[f32]| -> Vec<f32> {
         core::iter::repeat(0.0)
             .take(pad)
@@ -80,23 +81,34 @@ pub fn process(
         }
         let (qa, qb) = decider.lag_range(&w);
         let q0 = qa - 2;
-        let coarse_vals: Vec<Vec<f32>> = raws
-            .iter()
-            .map(|raw| {
+        let filtered: Vec<bool> = (0..CHANNELS)
+            .map(|ch| front.noise_below_band(&raws[ch], -(pad as i64), w.n0, w.n1, &mut test))
+            .collect();
+        // A filtered window's coarse outputs are those of the front end's
+        // samples over the window's region, every lag whose samples it
+        // holds (0 outside, as the streaming core's view reads them).
+        let (ra, rb) = (w.n0 - decider.pre_raw, w.n1 + decider.post_raw);
+        let (qlo, qhi) = (
+            ra.div_euclid(step) + (ra.rem_euclid(step) != 0) as i64,
+            (rb - coarse.span() as i64).div_euclid(step),
+        );
+        let coarse_vals: Vec<Vec<f32>> = (0..CHANNELS)
+            .map(|ch| {
                 (q0..qb + 2)
                     .map(|q| {
-                        if q * step + coarse.span() as i64 <= n as i64 {
-                            coarse.naive(raw, -(pad as i64), q) as f32
+                        if filtered[ch] {
+                            if q >= qlo && q <= qhi {
+                                coarse.naive(&fils[ch], -(pad as i64), q) as f32
+                            } else {
+                                0.0
+                            }
+                        } else if q * step + coarse.span() as i64 <= n as i64 {
+                            coarse.naive(&raws[ch], -(pad as i64), q) as f32
                         } else {
                             0.0
                         }
                     })
                     .collect()
-            })
-            .collect();
-        let filtered: Vec<bool> = (0..CHANNELS)
-            .map(|ch| {
-                front.noise_below_band(&raws[ch], &fils[ch], -(pad as i64), w.n0, w.n1, &mut test)
             })
             .collect();
         let view = |ch: usize| View {
