@@ -1,7 +1,7 @@
 //! The in-band front end: a zero-phase high-pass that takes out of every
 //! channel what varies slowly compared with the carrier (ship noise: its
 //! broadband part below a few hundred Hz and its machinery tonals below
-//! ≈ 2 kHz, issue 8 item 4) before any statistic sees the samples.
+//! ≈ 2 kHz, issue 8 item 4) before the decider's statistics see them.
 //!
 //! Why: every later stage models the noise as white. The coarse matched
 //! filter is narrow-band and hardly sees ship noise, but the raw-sample
@@ -38,11 +38,18 @@
 //!
 //! Clipped samples keep their censored-data meaning (|s| ≥ clip, see
 //! `DetectionConfig::clip_level`) only unfiltered: an output whose support
-//! (`±2(M − 1)` samples) holds a clipped input is the input itself, so the
+//! (`±3(M − 1)` samples) holds a clipped input is the input itself, so the
 //! decider still finds the clipped samples at the clip level and treats
 //! them as it does without the front end. Only tone pulses are filtered
 //! (a chirp's band is not one carrier's); with `DetectionConfig::
 //! in_band_front_end` off, or for a chirp, the front end is the identity.
+//!
+//! When it is used: per channel and window, only when the window holds
+//! noise below the pulse's band ([`FrontEnd::noise_below_band`], a test
+//! with a 1e-4 false-alarm rate in white noise); the core then filters the
+//! window's region on demand ([`FrontEnd::filter_region`]) with its coarse
+//! outputs, and otherwise decides on the raw samples exactly as without
+//! the front end.
 
 use crate::waveform::{Modulation, Waveform};
 
