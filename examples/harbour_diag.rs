@@ -9,6 +9,17 @@
 //! Variants: `as drawn`; `no ship` (ship noise off); `no shrimp`;
 //! `no echoes` (surface and bottom off); `white only` (all three off);
 //! `shrimp only` (ship and echoes off); `ship only` (shrimp and echoes off).
+//! `--drawn` runs the first only; `--verbose` prints every scenario.
+//!
+//! Other modes:
+//! - `--highpass LO [--to HI]`: the whole capture through a zero-phase FFT
+//!   high-pass (0 below LO Hz, raised cosine to 1 at HI) before the core
+//!   (the offline check of the in-band front end; `--highpass 0` = none);
+//!   with `--class NAME`, `--index I`, `--fe-off` (core's front end off),
+//!   `--ship-only`; prints detection, false fixes, p95, RMSE/CRB and every
+//!   fix in a noise-only window.
+//! - `--speed SECONDS`: the core's throughput with the front end off and on
+//!   (scenarios 0 and 3 of `--seed`, best of 3).
 
 use tracking_buoy::synth::config::Multipath;
 use tracking_buoy::synth::sweep::{run_scenario, SweepClass, SweepScenario, FALSE_FIX_M};
@@ -144,7 +155,6 @@ fn main() {
 /// Offline experiment: the whole capture through a zero-phase FFT
 /// high-pass (0 below `lo_hz`, raised-cosine to 1 at `hi_hz`) before the
 /// core, scored as `run_scenario` scores.
-#[allow(dead_code)]
 pub fn run_filtered(
     sc: &SweepScenario,
     seconds: f64,
