@@ -178,11 +178,12 @@ impl RangingCore {
         let step = coarse.step() as i64;
         let span = coarse.span() as i64;
         let wspan = (config.window_len_s * config.sample_rate_hz).ceil() as i64 + 2;
-        let pad = (decider.pre_raw + span + 8 + 3) / 4 * 4;
+        let pad = (decider.pre_raw() + span + 8 + 3) / 4 * 4;
         let cap_raw =
-            (wspan + decider.pre_raw + decider.post_raw + span + step + BLOCK as i64 + 64) as usize;
+            (wspan + decider.pre_raw() + decider.post_raw() + span + step + BLOCK as i64 + 64)
+                as usize;
         let cap_coarse =
-            ((wspan + decider.post_raw + pad + span + BLOCK as i64) / step + 32) as usize;
+            ((wspan + decider.post_raw() + pad + span + BLOCK as i64) / step + 32) as usize;
         // Built one by one: `Vec::clone` would not keep the capacity.
         let chan = || Channel {
             raw: Vec::with_capacity(cap_raw.max(pad as usize)),
@@ -380,14 +381,14 @@ impl RangingCore {
     ) {
         let mut done = 0;
         loop {
-            while self.frames as i64 >= self.window.n1 + self.decider.post_raw {
+            while self.frames as i64 >= self.window.n1 + self.decider.post_raw() {
                 self.finish_window(sink);
             }
             if done == total {
                 break;
             }
             let until =
-                (self.window.n1 + self.decider.post_raw - self.frames as i64).max(1) as usize;
+                (self.window.n1 + self.decider.post_raw() - self.frames as i64).max(1) as usize;
             let take = (total - done).min(until).min(BLOCK);
             for ch in 0..CHANNELS {
                 self.make_room(ch, take);
@@ -408,7 +409,7 @@ impl RangingCore {
         let chan = &mut self.chans[ch];
         let c_next = chan.coarse_base + chan.coarse.len() as i64;
         if chan.raw.len() + incoming > self.cap_raw {
-            let keep = (self.window.n0 - self.decider.pre_raw).min(c_next * step);
+            let keep = (self.window.n0 - self.decider.pre_raw()).min(c_next * step);
             let drop = (keep - chan.raw_base).clamp(0, chan.raw.len() as i64) as usize;
             chan.raw.copy_within(drop.., 0);
             chan.raw.truncate(chan.raw.len() - drop);

@@ -38,7 +38,7 @@ pub fn process(
     let step = coarse.step() as i64;
     // Zeros before the first sample, as the streaming core keeps them, so
     // every region the decision reads lies inside the buffer.
-    let pad = decider.pre_raw.max(0) as usize;
+    let pad = decider.pre_raw().max(0) as usize;
     let raws: Vec<Vec<f32>> = channels
         .iter()
         .map(|c| {
@@ -54,7 +54,7 @@ pub fn process(
     let mut k = first_ping(config);
     loop {
         let w = window_for(config, k);
-        if w.n1 + decider.post_raw > n as i64 {
+        if w.n1 + decider.post_raw() > n as i64 {
             break;
         }
         let (qa, qb) = decider.lag_range(&w);

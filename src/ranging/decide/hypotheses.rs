@@ -1,0 +1,427 @@
+//! The hypotheses a candidate is fitted under: one path (the pulse), then a
+//! direct path plus one overlapping echo; each kept only if the shape
+//! check and the evidence rules pass.
+
+use super::rules::*;
+use super::{Accepted, Decider, Mode, TwoPathMiss, View};
+use crate::ranging::fit::{lsq, refine, wrap_pi, LsFit};
+
+impl Decider {
+    /// Fits one candidate near raw lag `cq`.
+    ///
+    /// `a_coarse` is the amplitude the coarse detection implies: a fit that
+    /// explains much less than that (a click whose samples were masked, a
+    /// burst the model fits poorly) is not this candidate's pulse.
+    ///
+    /// `top` (≥ `cq`) is the top of the candidate's matched-filter lobe
+    /// (see [`Decider::lobe_top`]): the single-path lag is searched up to it.
+    pub(super) fn evaluate(
+        &mut self,
+        v: &View,
+        cq: i64,
+        top: i64,
+        sigma2: f64,
+        a_coarse: f64,
+        mode: Mode,
+    ) -> Option<Accepted> {
+        let s = self.p.step;
+        let sigma = sigma2.sqrt();
+        // One region covers every fit below.
+        let base = cq - self.spans().fit_before();
+        let end = cq + self.spans().fit_after();
+        self.s.load(v, base, end, self.p.clip);
+        let clipped_any = self.s.clipped > 0;
+        let core_a = (cq - 2 * s - base).max(0) as usize;
+        let core_b = (cq + self.pulse.ds + 2 * s - base).max(0) as usize;
+        let impulses = self
+            .s
+            .mask_impulses(core_a, core_b, sigma, a_coarse, self.p.outlier_k);
+
+        // 1. Single path.
+        let ti = self.best_integer_lag(base, cq - 2 * s, top.max(cq) + 2 * s);
+        if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0, mode) {
+            // (Clipping caps the coarse peak and the fitted energy alike.)
+            if !(clipped_any || self.effective_amp(&acc.fit) >= FIT_COARSE_SHARE * a_coarse) {
+                return None;
+            }
+            // A direct path and an echo a few samples behind it (inverted,
+            // adding to it where they overlap) pass as one stronger path a
+            // few samples late, within the shape tolerance: when the single
+            // path leaves more than noise, the two-path model decides.
+            if self.overlap_suspected(&acc, sigma2) {
+                let (lo, hi) = (cq - self.pulse.ds - 2 * s, cq + self.pulse.ds + 2 * s);
+                if let Some(two) = self.two_path_from_onsets(
+                    base,
+                    (lo, hi),
+                    sigma2,
+                    false,
+                    impulses > 0,
+                    Some(acc.tau),
+                    a_coarse,
+                    mode,
+                ) {
+                    return Some(two);
+                }
+            }
+            return Some(acc);
+        }
+        // A confirmation looks for a weak pulse: too weak for the two-path
+        // fit (`two_path_min_snr_db`), and each two-path search costs dozens
+        // of solves.
+        if !self.p.two_path || mode.pointed() {
+            return None;
+        }
+        // 2. Direct path overlapped by an echo.
+        let (lo, hi) = (cq - self.pulse.ds - 2 * s, cq + self.pulse.ds + 2 * s);
+        self.two_path_from_onsets(
+            base,
+            (lo, hi),
+            sigma2,
+            clipped_any,
+            impulses > 0,
+            None,
+            a_coarse,
+            mode,
+        )
+    }
+
+    /// The two-path fit (see [`Decider::double`]) from the strongest
+    /// leading edge in `lags` and, failing that, from the first significant
+    /// one (an echo that re-emerges after cancelling the direct path's
+    /// middle has an edge as strong as the direct path's; the grid around
+    /// the later one then does not bracket the start). The fit must carry
+    /// the candidate's coarse energy: its paths' effective amplitude at
+    /// least half `a_coarse` (a click whose samples were masked leaves
+    /// less), its direct path at least `DIRECT_SHARE` of it.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn two_path_from_onsets(
+        &mut self,
+        base: i64,
+        lags: (i64, i64),
+        sigma2: f64,
+        clipped: bool,
+        impulses: bool,
+        versus: Option<f64>,
+        a_coarse: f64,
+        mode: Mode,
+    ) -> Option<Accepted> {
+        let carries = |d: &Self, acc: &Accepted| {
+            d.effective_amp(&acc.fit) >= FIT_COARSE_SHARE * a_coarse
+                && acc.fit.amp[0] >= DIRECT_SHARE * a_coarse
+        };
+        let t1 = self.onset_lag(base, lags.0, lags.1);
+        if let Some(acc) = self
+            .double(base, t1, sigma2, clipped, impulses, versus, mode)
+            .filter(|acc| carries(self, acc))
+        {
+            return Some(acc);
+        }
+        let first = self.first_onset_lag(base, lags.0, lags.1, sigma2)?;
+        if (first - t1).abs() <= self.pulse.lead_len {
+            return None;
+        }
+        // The start lies in `[first, first + lead_len)`: centre the grid
+        // (± `lead_len`) on that span.
+        self.double(
+            base,
+            first + self.pulse.lead_len / 2,
+            sigma2,
+            clipped,
+            impulses,
+            versus,
+            mode,
+        )
+        .filter(|acc| carries(self, acc))
+    }
+
+    pub(super) fn single(
+        &mut self,
+        base: i64,
+        ti: i64,
+        sigma2: f64,
+        clipped: bool,
+        impulses: bool,
+        mode: Mode,
+    ) -> Option<Accepted> {
+        let a = (ti - self.p.lead_g - 2 - base).max(0) as usize;
+        let b =
+            ((ti + self.pulse.ds + self.p.trail_g + 2 - base).max(0) as usize).min(self.s.y.len());
+        if b <= a + 4 {
+            return None;
+        }
+        let rel = (ti - base) as f64;
+        // The integer matched-filter peak of a rectangular tone is flat to
+        // within noise over a couple of samples: search ±2 there.
+        let span = if self.pulse.model.rect { 2.0 } else { 1.0 };
+        let mut refit = false;
+        let (mut tau, mut fit) = {
+            self.s.prepare_trend(b - a);
+            let reg = self.s.sub_region(a, b);
+            refine(
+                &self.pulse.model,
+                &reg,
+                [0.0; 2],
+                1,
+                0,
+                rel - a as f64 - span,
+                rel - a as f64 + span,
+            )
+        };
+        // Impulsive samples far from the model: leave them out, refit once.
+        let mut passed = fit.rss.is_finite() && self.check(a, b, &[tau], &fit, sigma2, clipped);
+        if fit.rss.is_finite() && !passed {
+            let masked = self.mask_outliers(a, b, &[tau + a as f64], &fit, sigma2);
+            if masked > 0 {
+                refit = true;
+                self.s.prepare_trend(b - a);
+                let reg = self.s.sub_region(a, b);
+                let r = refine(
+                    &self.pulse.model,
+                    &reg,
+                    [0.0; 2],
+                    1,
+                    0,
+                    rel - a as f64 - span,
+                    rel - a as f64 + span,
+                );
+                tau = r.0;
+                fit = r.1;
+                passed = self.check(a, b, &[tau], &fit, sigma2, clipped);
+            }
+        }
+        if passed && self.strong_enough(fit.amp[0], sigma2, mode) {
+            Some(Accepted {
+                tau: (base + a as i64) as f64 + tau,
+                fit,
+                clipped,
+                marginal: impulses || refit,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// The two-path fit (direct + one overlapping echo) from the onset `t1`.
+    ///
+    /// `versus`, when given, is an accepted single-path arrival (absolute
+    /// samples) whose residual was above the noise: the two-path fit is then
+    /// returned only if, on the same samples, it explains more than that
+    /// path at its delay by a likelihood-ratio margin (`LR_MARGIN` σ²) and
+    /// does not put the direct path more than a sample later.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn double(
+        &mut self,
+        base: i64,
+        t1: i64,
+        sigma2: f64,
+        clipped: bool,
+        impulses: bool,
+        versus: Option<f64>,
+        mode: Mode,
+    ) -> Option<Accepted> {
+        self.double_at(base, t1, sigma2, clipped, impulses, versus, mode)
+            .ok()
+    }
+
+    /// The two-path fit (no `versus`, `Mode::Search`) from onset `t`, the
+    /// grid moved `lead_len` earlier each time its best direct start is
+    /// its first (the start lies earlier: a slowly rising resonator pulse,
+    /// Q 10–15, τ = 0.3–0.5 ms, has its strongest leading edge up to a
+    /// rise time after its start; sweep seed 2026 index 117: 10 samples),
+    /// while the grid stays at or after `floor`. Returns the fit and how
+    /// far the grid moved, samples.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn double_sliding(
+        &mut self,
+        base: i64,
+        t: i64,
+        floor: i64,
+        sigma2: f64,
+        clipped: bool,
+        impulses: bool,
+    ) -> (Option<Accepted>, i64) {
+        let mut at = t;
+        loop {
+            match self.double_at(base, at, sigma2, clipped, impulses, None, Mode::Search) {
+                Ok(a) => return (Some(a), t - at),
+                Err(TwoPathMiss::StartEarlier) if at - self.pulse.lead_len >= floor => {
+                    at -= self.pulse.lead_len;
+                }
+                Err(_) => return (None, t - at),
+            }
+        }
+    }
+
+    /// [`Decider::double`], saying why it found nothing: `StartEarlier`
+    /// when the grid's best direct start was its first (`start_bracketed`).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn double_at(
+        &mut self,
+        base: i64,
+        t1: i64,
+        sigma2: f64,
+        clipped: bool,
+        impulses: bool,
+        versus: Option<f64>,
+        mode: Mode,
+    ) -> Result<Accepted, TwoPathMiss> {
+        // The onset can lock onto a strong overlap up to `lead_len` after
+        // the true start: search the direct path's start over that span
+        // jointly with the echo delay, on the integer grid, in one fixed region.
+        let a = (t1 - self.pulse.lead_len - self.p.lead_g - 1 - base).max(0) as usize;
+        let b =
+            ((t1 + self.pulse.lead_len + self.pulse.max_delta + self.pulse.ds + self.p.trail_g + 1
+                - base)
+                .max(0) as usize)
+                .min(self.s.y.len());
+        if b <= a + 4 {
+            return Err(TwoPathMiss::Rejected);
+        }
+        let r0 = t1 - base - a as i64;
+        // Every (direct start, echo delay) pair on the integer grid: a
+        // coordinate search (delay, then start, then delay) starting from a
+        // late onset stops in a local minimum a few samples late when the
+        // echo nearly cancels or doubles the direct path.
+        let lo1 = (r0 - self.pulse.lead_len).max(0);
+        let best = self.joint_grid(a, b, lo1, r0 + self.pulse.lead_len, sigma2);
+        if !start_bracketed(best.0, lo1) {
+            return Err(TwoPathMiss::StartEarlier);
+        }
+        let best = (best.0 as f64, best.1 as f64, best.2);
+        if !best.2.is_finite() {
+            return Err(TwoPathMiss::Rejected);
+        }
+        let (r1, r2) = (best.0, best.1);
+        // Refine and check on the region the two paths actually cover, so
+        // that a later (bottom) echo beyond them is not counted against them.
+        let b =
+            b.min(a + (r2.ceil() as usize) + self.pulse.ds as usize + self.p.trail_g as usize + 2);
+        // The refinement keeps the echo at least `MIN_ECHO_DELAY_SAMPLES`
+        // behind the direct path, like the grid: two near-equal paths of
+        // opposite sign a fraction of a sample apart cancel into the
+        // pulse's derivative, short transients at its edges, which can
+        // fit a broadband click (a snapping shrimp) as a "pulse".
+        let (tau, fit) = {
+            self.s.prepare_trend(b - a);
+            let reg = self.s.sub_region(a, b);
+            let d = MIN_ECHO_DELAY_SAMPLES;
+            let (t, _) = refine(
+                &self.pulse.model,
+                &reg,
+                [r1, r2],
+                2,
+                0,
+                r1 - 1.0,
+                (r1 + 1.0).min(r2 - d),
+            );
+            let (t2, _) = refine(
+                &self.pulse.model,
+                &reg,
+                [t, r2],
+                2,
+                1,
+                (r2 - 1.0).max(t + d),
+                r2 + 1.0,
+            );
+            let (t, f) = refine(
+                &self.pulse.model,
+                &reg,
+                [t, t2],
+                2,
+                0,
+                r1 - 1.0,
+                (r1 + 1.0).min(t2 - d),
+            );
+            (t, (f, t2))
+        };
+        let (fit, r2) = fit;
+        // Below `two_path_min_snr`, a short burst (a direct path and a
+        // near-cancelling "echo" one burst-length later) fits about as well
+        // as a true overlap: too weak to tell apart, so not accepted.
+        let (eff, direct) = (self.effective_amp(&fit), fit.amp[0]);
+        if let Some(t_single) = versus {
+            let rel = t_single - (base + a as i64) as f64;
+            // The best single path on the same samples (re-searched ±3
+            // samples: the accepted one may sit in a neighbouring interval).
+            self.s.prepare_trend(b - a);
+            let reg = self.s.sub_region(a, b);
+            let (_, one) = refine(
+                &self.pulse.model,
+                &reg,
+                [rel, 0.0],
+                1,
+                0,
+                rel - 3.0,
+                rel + 3.0,
+            );
+            // Only if the two paths explain the samples down to the noise:
+            // a misfit neither model explains (a burst a sample longer
+            // than the pulse, a distorted pulse) keeps the single path.
+            if !(fit.rss < one.rss - LR_MARGIN * sigma2
+                && fit.rss <= sigma2 * chi2_upper(fit.dof)
+                && tau <= rel + 1.0)
+            {
+                return Err(TwoPathMiss::Rejected);
+            }
+        }
+        if direct * direct / (2.0 * sigma2) >= self.p.two_path_min_snr
+            && self.check(a, b, &[tau, r2], &fit, sigma2, clipped)
+            && self.strong_enough(fit.amp[0].min(eff), sigma2, mode)
+        {
+            let (tau, fit) = self.rect_posterior_mean(a, b, tau, r2, fit, sigma2);
+            Ok(Accepted {
+                tau: (base + a as i64) as f64 + tau,
+                fit,
+                clipped,
+                marginal: true,
+            })
+        } else {
+            let _ = impulses;
+            Err(TwoPathMiss::Rejected)
+        }
+    }
+
+    /// A rectangular tone's residual is flat in the direct start between
+    /// sample crossings; when the direct path's edge samples fall near
+    /// carrier zero crossings the neighbouring sample intervals fit about
+    /// as well (its start is then known only to ±1 sample, and with an
+    /// overlapping echo only its edges carry it). The posterior mean of the
+    /// start over the best interval and its two neighbours (flat prior,
+    /// likelihood `exp(−Δrss/2σ²)`, the echo held) replaces the arg-max,
+    /// whose noise-driven pick between tied intervals is off by a whole
+    /// sample. Other envelopes: returned unchanged. The fit's start-referred
+    /// phase moves with the start (the carrier itself does not).
+    pub(super) fn rect_posterior_mean(
+        &mut self,
+        a: usize,
+        b: usize,
+        tau: f64,
+        tau2: f64,
+        fit: LsFit,
+        sigma2: f64,
+    ) -> (f64, LsFit) {
+        if !(self.pulse.model.rect && self.pulse.model.tone) {
+            return (tau, fit);
+        }
+        self.s.prepare_trend(b - a);
+        let reg = self.s.sub_region(a, b);
+        let (mut sw, mut swt) = (1.0, tau);
+        for k in [-1.0, 1.0] {
+            let t = tau + k;
+            if t < 0.0 || t + MIN_ECHO_DELAY_SAMPLES > tau2 {
+                continue;
+            }
+            let f = lsq(&self.pulse.model, &reg, &[t, tau2], true);
+            let d = (f.rss - fit.rss) / (2.0 * sigma2);
+            if d.is_finite() {
+                let wk = (-d.max(-40.0)).exp();
+                sw += wk;
+                swt += wk * t;
+            }
+        }
+        let mean = swt / sw;
+        let mut out = fit;
+        out.phase[0] = wrap_pi(fit.phase[0] + self.pulse.model.omega * (mean - tau));
+        (mean, out)
+    }
+}

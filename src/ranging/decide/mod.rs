@@ -1,0 +1,632 @@
+//! One channel, one receive window: noise estimate, candidates, exact fit,
+//! shape check, first accepted arrival.
+//!
+//! The chain, top to bottom ([`Decider::decide`], `docs/ranging.md`,
+//! "Decision chain"):
+//!
+//! 1. **Noise** (`noise.rs`): the window's coarse noise mean (median of a
+//!    subsample of its coarse outputs / ln 2: robust to the pulse, echoes
+//!    and clicks, which occupy a few percent of the window) and the raw
+//!    noise variance per sample (median over segments).
+//! 2. **Candidates** (`candidates.rs`): local maxima of the coarse
+//!    matched-filter power at least the mode's threshold above the noise
+//!    mean, in time order (inside a track gate: only the gate's highest).
+//! 3. **Hypotheses** (`hypotheses.rs`, `grid.rs`): each candidate is
+//!    fitted as one path, then if needed as a direct path plus one
+//!    overlapping echo (the joint integer grid, then refinement). Noise
+//!    and clicks are the hypotheses the rules reject.
+//! 4. **Scores and rules** (`check.rs`, `rules.rs`, `scores.rs`): the fit
+//!    must explain the samples down to the noise with silent guards, an
+//!    amplitude constant over the pulse and its energy spread like a
+//!    pulse's (not a click's); it must carry the coarse detection's energy
+//!    and the mode's share of the threshold. Every threshold is a χ²
+//!    quantile at a stated false-alarm probability or a physical bound
+//!    (`rules.rs`).
+//! 5. **First consistent arrival**: the first candidate in time that
+//!    survives, inside the window (and its band) and not a late echo of
+//!    the previous ping, unless an earlier onset of carrier energy
+//!    (`earlier.rs`: a direct path nearly cancelled by its surface echo)
+//!    passes the same fits: the direct path, even when an echo is
+//!    stronger.
+//!
+//! Clipped samples stay in the fit (see `DecideScratch::load`); samples
+//! far off the fit (impulsive noise) are left out of a refit.
+//!
+//! Types: [`DecideParams`] (fixed, from the configuration),
+//! [`PulseParams`] (the pulse model in use, switched by
+//! [`Decider::set_waveform`]), [`DecideScratch`] (the buffers, sized once:
+//! [`Decider::decide`] never allocates), and per call [`Mode`] and `Call`.
+
+mod candidates;
+mod check;
+mod earlier;
+mod grid;
+mod hypotheses;
+mod noise;
+mod rules;
+mod scores;
+mod scratch;
+mod spans;
+
+pub(crate) use spans::Spans;
+
+use self::rules::*;
+use self::scratch::{orthonormal_trend, DecideScratch};
+use super::coarse::Coarse;
+use super::config::RangingConfig;
+use super::fit::{wrap_pi, LsFit, PulseModel};
+use super::onset::CarrierGroups;
+use super::record::{ArrivalQuality, ChannelArrival};
+use core::f64::consts::PI;
+
+/// One receive window, in absolute samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Window {
+    pub ping: u64,
+    pub emission_s: f64,
+    pub start_s: f64,
+    pub end_s: f64,
+    /// First raw sample in the window.
+    pub n0: i64,
+    /// One past the last raw sample in the window.
+    pub n1: i64,
+}
+
+/// The band a second pass is restricted to: arrivals in `[lo_s, hi_s)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Band {
+    pub lo_s: f64,
+    pub hi_s: f64,
+    /// Pointed to by the other channels (or their combined statistic): the
+    /// lower `confirm_threshold_db` applies.
+    pub confirm: bool,
+}
+
+/// A read-only view of a channel: raw samples and coarse outputs, each with
+/// the absolute index of its first element.
+pub(crate) struct View<'a> {
+    pub raw: &'a [f32],
+    pub raw_base: i64,
+    pub coarse: &'a [f32],
+    pub coarse_base: i64,
+}
+
+impl View<'_> {
+    #[inline]
+    fn raw_at(&self, n: i64) -> f32 {
+        let i = n - self.raw_base;
+        if i >= 0 && (i as usize) < self.raw.len() {
+            self.raw[i as usize]
+        } else {
+            0.0
+        }
+    }
+    #[inline]
+    pub(crate) fn coarse_at(&self, q: i64) -> f32 {
+        let i = q - self.coarse_base;
+        if i >= 0 && (i as usize) < self.coarse.len() {
+            self.coarse[i as usize]
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The fixed parameters of the decision, built once from the
+/// configuration (the waveform-independent part; [`PulseParams`] holds
+/// the pulse's).
+#[derive(Debug)]
+pub(crate) struct DecideParams {
+    /// Samples per coarse lag.
+    step: i64,
+    /// Guard before a modelled path, samples.
+    lead_g: i64,
+    /// Guard after a modelled path, samples.
+    trail_g: i64,
+    /// `BURST_S` in samples, 2 ..= `BURST_RING`.
+    burst_len: usize,
+    /// Candidate threshold of a search (coarse power over its noise mean).
+    thr_ratio: f64,
+    /// Candidate threshold inside a band the other channels point to.
+    confirm_ratio: f64,
+    max_candidates: usize,
+    clip: f32,
+    outlier_k: f64,
+    marginal_db: f32,
+    two_path: bool,
+    /// Least SNR (linear, `A²/2σ²` of the direct path) of an accepted
+    /// two-path fit.
+    two_path_min_snr: f64,
+    echo_guard_s: f64,
+    carrier_hz: f64,
+    sound_speed: f64,
+    /// Samples searched before an accepted arrival for an earlier onset.
+    lookback: i64,
+    /// Onset threshold: carrier-period group energy over the noise's
+    /// χ²(2) mean (per unit σ², [`CarrierGroups`]).
+    onset_ratio: f64,
+    /// Carrier-period groups of the earlier-onset search.
+    groups: CarrierGroups,
+    /// Raw samples one coarse output reads.
+    coarse_span: i64,
+    /// Samples needed before a window's first sample (`Spans::pre_raw` of
+    /// the waveform the buffers were sized for).
+    pre_raw: i64,
+    /// Samples needed after a window's last sample (`Spans::post_raw`).
+    post_raw: i64,
+}
+
+/// The pulse model in use and what is derived from it: built with the
+/// decider, switched without allocating by [`Decider::set_waveform`].
+#[derive(Debug)]
+pub(crate) struct PulseParams {
+    model: PulseModel,
+    /// Pulse length, whole samples (ceil).
+    ds: i64,
+    /// Samples of the leading-edge score.
+    lead_len: i64,
+    /// Longest echo delay of the two-path model, samples.
+    max_delta: i64,
+    /// Exact template at integer offsets: value_at(i/fs, 0), value_at(i/fs, π/2).
+    hu: Vec<f64>,
+    hv: Vec<f64>,
+    /// Coarse output of a unit-amplitude pulse at its own lag.
+    unit_coarse: f64,
+    /// Shape tolerance (share of the fitted pulse energy).
+    tol: f64,
+}
+
+/// The per-channel decision logic: its fixed parameters, the pulse model
+/// in use and its scratch (sized once; [`Decider::decide`] never
+/// allocates). The mode of a decision is an argument ([`Mode`]), never
+/// state of the decider.
+#[derive(Debug)]
+pub(crate) struct Decider {
+    p: DecideParams,
+    pulse: PulseParams,
+    s: DecideScratch,
+}
+
+/// How a decision is made. It is an argument of every step of the
+/// decision, never state of the decider.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Mode {
+    /// A search of the window (or of a band the consistency check allows)
+    /// at `threshold_db`.
+    Search,
+    /// A confirmation inside a band the other channels (or their combined
+    /// statistic) point to, at `confirm_threshold_db`: single-path fits
+    /// only, and what it finds is flagged `Marginal`.
+    Confirm,
+    /// A search of the track gate (`ranging::gate`) at the candidate
+    /// threshold the gate's false-alarm probability gives (coarse power over
+    /// its noise mean, linear): like a confirmation, single-path fits only,
+    /// the fit must explain the whole threshold, flagged `Marginal`.
+    Gate(f64),
+}
+
+impl Mode {
+    /// Restricted to a band something else pointed to (not a search).
+    fn pointed(self) -> bool {
+        !matches!(self, Mode::Search)
+    }
+}
+
+/// Why [`Decider::double_at`] accepted nothing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TwoPathMiss {
+    /// The grid's best direct start was the first it searched: the start
+    /// lies earlier (`start_bracketed`).
+    StartEarlier,
+    /// Fitted, and rejected by a rule (or nothing to fit).
+    Rejected,
+}
+
+/// A fitted candidate.
+struct Accepted {
+    tau: f64,
+    fit: LsFit,
+    clipped: bool,
+    marginal: bool,
+}
+
+impl Decider {
+    pub fn new(config: &RangingConfig, coarse: &Coarse) -> Decider {
+        let fs = config.sample_rate_hz;
+        let d = &config.detection;
+        let model = PulseModel::new(config.waveform, fs);
+        let step = coarse.step() as i64;
+        let ds = model.len_samples.ceil().max(1.0) as i64;
+        let lead_g = ((d.lead_guard_s * fs).ceil() as i64).max(2);
+        let trail_g = ((d.trail_guard_s * fs).ceil() as i64).max(2);
+        let lead_len = ((d.leading_fit_s * fs).round() as i64).clamp(2, ds);
+        let max_delta = ((d.max_echo_delay_fraction * model.len_samples).floor() as i64).max(2);
+        let hu = (0..ds)
+            .map(|i| config.waveform.value_at(i as f64 / fs, 0.0))
+            .collect();
+        let hv = (0..ds)
+            .map(|i| config.waveform.value_at(i as f64 / fs, 0.5 * PI))
+            .collect();
+        let spans = Spans {
+            ds,
+            step,
+            lead_g,
+            trail_g,
+            max_delta,
+            coarse_span: coarse.span() as i64,
+        };
+        let (pre_raw, post_raw) = (spans.pre_raw(), spans.post_raw());
+        let region_cap = spans.region_len() as usize;
+        let model_omega = model.omega;
+        let unit: Vec<f32> = (0..coarse.span() + 8)
+            .map(|i| config.waveform.value_at(i as f64 / fs, UNIT_PHASE_RAD) as f32)
+            .collect();
+        let unit_coarse = coarse.naive(&unit, 0, 0).max(1e-30);
+        Decider {
+            p: DecideParams {
+                step,
+                lead_g,
+                trail_g,
+                burst_len: ((BURST_S * fs).ceil() as usize).clamp(2, BURST_RING),
+                thr_ratio: 10f64.powf(d.threshold_db as f64 / 10.0),
+                confirm_ratio: 10f64.powf(d.confirm_threshold_db as f64 / 10.0),
+                max_candidates: d.max_candidates,
+                clip: d.clip_level,
+                outlier_k: d.outlier_sigmas as f64,
+                marginal_db: d.marginal_snr_db,
+                two_path: d.two_path,
+                two_path_min_snr: 10f64.powf(d.two_path_min_snr_db as f64 / 10.0),
+                echo_guard_s: d.echo_guard_s,
+                carrier_hz: config.waveform.carrier_hz,
+                sound_speed: config.sound_speed.m_per_s(),
+                lookback: (d.lookback_s * fs).round() as i64,
+                onset_ratio: 10f64.powf(d.onset_threshold_db as f64 / 10.0),
+                groups: CarrierGroups::new(config.waveform.carrier_hz, fs),
+                coarse_span: coarse.span() as i64,
+                pre_raw,
+                post_raw,
+            },
+            pulse: PulseParams {
+                model,
+                ds,
+                lead_len,
+                max_delta,
+                hu,
+                hv,
+                unit_coarse,
+                tol: d.shape_tolerance as f64,
+            },
+            s: DecideScratch {
+                med: Vec::with_capacity(NOISE_SUBSAMPLE + 8),
+                seg: Vec::with_capacity(NOISE_SEGMENTS),
+                y: Vec::with_capacity(region_cap),
+                w: Vec::with_capacity(region_cap),
+                // Carrier tables sin/cos(ω m) over any region, computed once.
+                sn: (0..region_cap)
+                    .map(|m| (model_omega * m as f64).sin())
+                    .collect(),
+                cn: (0..region_cap)
+                    .map(|m| (model_omega * m as f64).cos())
+                    .collect(),
+                absy: Vec::with_capacity(region_cap),
+                seg_basis: orthonormal_trend(SEGMENT_LEN),
+                trend_tab: Vec::with_capacity(region_cap),
+                trend_len: 0,
+                clipped: 0,
+                grid_sums: Vec::with_capacity((2 * lead_len + max_delta + 4) as usize),
+            },
+        }
+    }
+
+    /// Samples needed before a window's first sample (`Spans::pre_raw`).
+    pub fn pre_raw(&self) -> i64 {
+        self.p.pre_raw
+    }
+
+    /// Samples needed after a window's last sample (`Spans::post_raw`).
+    pub fn post_raw(&self) -> i64 {
+        self.p.post_raw
+    }
+
+    /// Switches the pulse model to `config.waveform` (a learned envelope,
+    /// `ranging::shape`) without allocating: the fit template, the pulse
+    /// length and what is derived from it, the coarse response of a unit
+    /// pulse (`unit` is scratch of at least `coarse.span() + 8`), and the
+    /// shape check's mismatch allowance. The buffers and margins stay those
+    /// of the waveform the decider was built for, which must have the
+    /// longest support; a longer one is ignored.
+    pub fn set_waveform(&mut self, config: &RangingConfig, coarse: &Coarse, unit: &mut Vec<f32>) {
+        let fs = config.sample_rate_hz;
+        let d = &config.detection;
+        let model = PulseModel::new(config.waveform, fs);
+        let ds = model.len_samples.ceil().max(1.0) as i64;
+        if ds as usize > self.pulse.hu.capacity() || coarse.span() + 8 > unit.capacity() {
+            return;
+        }
+        self.pulse.lead_len = ((d.leading_fit_s * fs).round() as i64).clamp(2, ds);
+        self.pulse.max_delta =
+            ((d.max_echo_delay_fraction * model.len_samples).floor() as i64).max(2);
+        let wf = config.waveform;
+        self.pulse.hu.clear();
+        self.pulse
+            .hu
+            .extend((0..ds).map(|i| wf.value_at(i as f64 / fs, 0.0)));
+        self.pulse.hv.clear();
+        self.pulse
+            .hv
+            .extend((0..ds).map(|i| wf.value_at(i as f64 / fs, 0.5 * PI)));
+        unit.clear();
+        unit.extend(
+            (0..coarse.span() + 8).map(|i| wf.value_at(i as f64 / fs, UNIT_PHASE_RAD) as f32),
+        );
+        self.pulse.unit_coarse = coarse.naive(unit, 0, 0).max(1e-30);
+        self.pulse.ds = ds;
+        self.pulse.model = model;
+        self.pulse.tol = d.shape_tolerance as f64;
+    }
+
+    /// The spans of the current pulse model (`set_waveform` may shorten
+    /// them below those the buffers were sized for, never lengthen them).
+    pub fn spans(&self) -> Spans {
+        Spans {
+            ds: self.pulse.ds,
+            step: self.p.step,
+            lead_g: self.p.lead_g,
+            trail_g: self.p.trail_g,
+            max_delta: self.pulse.max_delta,
+            coarse_span: self.p.coarse_span,
+        }
+    }
+
+    /// Coarse lags whose pulse start lies in the window: `[qa, qb)`.
+    pub fn lag_range(&self, w: &Window) -> (i64, i64) {
+        (
+            w.n0.div_euclid(self.p.step) + (w.n0.rem_euclid(self.p.step) != 0) as i64,
+            {
+                let q = w.n1.div_euclid(self.p.step);
+                q + (w.n1.rem_euclid(self.p.step) != 0) as i64
+            },
+        )
+    }
+
+    /// The candidate threshold (coarse power over its noise mean) of `mode`.
+    fn ratio(&self, mode: Mode) -> f64 {
+        match mode {
+            Mode::Search => self.p.thr_ratio,
+            Mode::Confirm => self.p.confirm_ratio,
+            Mode::Gate(ratio) => ratio,
+        }
+    }
+
+    /// Decimation of the coarse outputs, samples per coarse lag.
+    pub fn step(&self) -> i64 {
+        self.p.step
+    }
+
+    /// Pulse length, whole samples.
+    pub fn pulse_samples(&self) -> i64 {
+        self.pulse.ds
+    }
+
+    /// The pulse energy over the noise variance per sample of an arrival
+    /// with this SNR (dB): what its fit explains, in the units of the coarse
+    /// power over its noise mean.
+    pub fn evidence(&self, snr_db: f32) -> f64 {
+        10f64.powf(snr_db as f64 / 10.0) * self.pulse.model.len_samples / 2.0
+    }
+
+    /// Decides the arrival of one channel in one window.
+    ///
+    /// `restrict`, when given, keeps only arrivals inside its band (the
+    /// second passes of the cross-channel checks); a `confirm` band also
+    /// lowers the candidate threshold to `confirm_threshold_db` and flags
+    /// what it finds `Marginal`.
+    pub fn decide(
+        &mut self,
+        v: &View,
+        w: &Window,
+        prev_arrival_s: Option<f64>,
+        restrict: Option<Band>,
+    ) -> Option<ChannelArrival> {
+        let confirm = restrict.is_some_and(|b| b.confirm);
+        let mode = if confirm { Mode::Confirm } else { Mode::Search };
+        self.decide_mode(
+            v,
+            w,
+            prev_arrival_s,
+            restrict.map(|b| (b.lo_s, b.hi_s)),
+            mode,
+        )
+    }
+
+    /// Decides one channel inside the track gate `[lo_s, hi_s)` at the
+    /// gate's candidate threshold `ratio` (coarse power over its noise mean,
+    /// linear; `ranging::gate`). What it finds is flagged `Marginal`.
+    pub fn decide_gated(
+        &mut self,
+        v: &View,
+        w: &Window,
+        prev_arrival_s: Option<f64>,
+        lo_s: f64,
+        hi_s: f64,
+        ratio: f64,
+    ) -> Option<ChannelArrival> {
+        self.decide_mode(v, w, prev_arrival_s, Some((lo_s, hi_s)), Mode::Gate(ratio))
+    }
+
+    fn decide_mode(
+        &mut self,
+        v: &View,
+        w: &Window,
+        prev_arrival_s: Option<f64>,
+        restrict: Option<(f64, f64)>,
+        mode: Mode,
+    ) -> Option<ChannelArrival> {
+        let mut found = self.decide_inner(v, w, prev_arrival_s, restrict, mode);
+        if mode.pointed() {
+            if let Some(a) = found.as_mut() {
+                if a.quality == ArrivalQuality::Good {
+                    a.quality = ArrivalQuality::Marginal;
+                }
+            }
+        }
+        found
+    }
+
+    fn decide_inner(
+        &mut self,
+        v: &View,
+        w: &Window,
+        prev_arrival_s: Option<f64>,
+        restrict: Option<(f64, f64)>,
+        mode: Mode,
+    ) -> Option<ChannelArrival> {
+        let (qa, qb) = self.lag_range(w);
+        if qb <= qa {
+            return None;
+        }
+        let noise = self.coarse_noise(v, qa, qb);
+        let thr = noise * self.ratio(mode);
+        // The raw-sample noise is only needed once a candidate exists.
+        let mut sigma2 = f64::NAN;
+        let fs = self.pulse.model.fs;
+        let mut earliest_s = match prev_arrival_s {
+            Some(p) => w
+                .start_s
+                .max(p + self.pulse.model.wf.support_s() + self.p.echo_guard_s),
+            None => w.start_s,
+        };
+        let mut end_s = w.end_s;
+        if let Some((lo, hi)) = restrict {
+            earliest_s = earliest_s.max(lo);
+            end_s = end_s.min(hi);
+        }
+        let mut tried = 0;
+        let mut skip_until = i64::MIN;
+        // The coarse outputs of the window (and one either side).
+        let lo = (qa - 1 - v.coarse_base).max(0) as usize;
+        let hi = ((qb + 1 - v.coarse_base).max(0) as usize).min(v.coarse.len());
+        let thr32 = thr as f32;
+        // Inside a track gate only the gate's highest coarse lag is a
+        // candidate (the statistic whose noise-only tail `ranging::gate`
+        // derives the threshold from; a noise peak ahead of the pulse in
+        // the gate would otherwise be taken first).
+        let gate_peak = matches!(mode, Mode::Gate(_)).then(|| {
+            let (first, last) = (earliest_s * fs - self.pulse.ds as f64, end_s * fs);
+            (lo + 1..hi.saturating_sub(1))
+                .filter(|&i| {
+                    let n = ((v.coarse_base + i as i64) * self.p.step) as f64;
+                    n >= first && n < last && !v.coarse[i].is_nan()
+                })
+                .max_by(|&a, &b| v.coarse[a].total_cmp(&v.coarse[b]).then(b.cmp(&a)))
+        });
+        for i in lo + 1..hi.saturating_sub(1) {
+            if gate_peak.is_some_and(|g| g != Some(i)) {
+                continue;
+            }
+            let p32 = v.coarse[i];
+            if p32.is_nan() || p32 < thr32 {
+                continue;
+            }
+            let q = v.coarse_base + i as i64;
+            if q < qa || q >= qb {
+                continue;
+            }
+            let p = p32 as f64;
+            let (pl, pr) = (v.coarse[i - 1] as f64, v.coarse[i + 1] as f64);
+            if !(p >= pl && p > pr) {
+                continue;
+            }
+            let cq = q * self.p.step;
+            if cq < skip_until {
+                continue;
+            }
+            if (cq + self.pulse.ds) as f64 / fs < earliest_s {
+                continue;
+            }
+            if (cq - self.pulse.ds - 2 * self.p.step) as f64 / fs >= end_s {
+                break;
+            }
+            tried += 1;
+            if tried > self.p.max_candidates {
+                break;
+            }
+            if sigma2.is_nan() {
+                sigma2 = self.raw_noise(v, w);
+            }
+            if !sigma2.is_finite() {
+                // Every noise segment clipped: no trustworthy shape check.
+                return None;
+            }
+            let a_coarse = (p / self.pulse.unit_coarse).sqrt();
+            let top = self.lobe_top(v, q, p32) * self.p.step;
+            if let Some(acc) = self.evaluate(v, cq, top, sigma2, a_coarse, mode) {
+                let arrival_s = acc.tau / fs;
+                if arrival_s >= earliest_s && arrival_s < end_s {
+                    // A direct path nearly cancelled by its surface echo
+                    // hardly shows in the matched filter: look just before
+                    // the accepted arrival for an earlier onset.
+                    let from = (earliest_s * fs).ceil().max((w.n0) as f64);
+                    let onset = if mode.pointed() {
+                        None
+                    } else {
+                        self.earlier_onset(v, acc.tau, from, sigma2, Some(acc.tau))
+                    };
+                    if let Some(e) = onset {
+                        let es = e.tau / fs;
+                        if es >= earliest_s && es < arrival_s {
+                            return Some(self.report(e, es, w, sigma2));
+                        }
+                    }
+                    return Some(self.report(acc, arrival_s, w, sigma2));
+                }
+            }
+            skip_until = cq + self.pulse.ds / 2;
+        }
+        // Restricted to a narrow band by the other channels: the band may
+        // hold a direct path too cancelled by its echo for the matched
+        // filter; look for an onset of carrier energy inside it.
+        if let Some((lo, hi)) = restrict.filter(|_| !mode.pointed()) {
+            if sigma2.is_nan() {
+                sigma2 = self.raw_noise(v, w);
+            }
+            if sigma2.is_finite() && hi > lo {
+                let from = (earliest_s * fs).ceil();
+                // (`earlier_onset` stops two groups before its `tau`.)
+                let tau = end_s * fs + 2.0 * self.p.groups.len() as f64;
+                if let Some(e) = self.earlier_onset(v, tau, from, sigma2, None) {
+                    let es = e.tau / fs;
+                    if es >= earliest_s && es < end_s {
+                        return Some(self.report(e, es, w, sigma2));
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    fn report(&self, acc: Accepted, arrival_s: f64, w: &Window, sigma2: f64) -> ChannelArrival {
+        let amp = acc.fit.amp[0];
+        let snr_db = (10.0 * (amp * amp / (2.0 * sigma2)).log10()) as f32;
+        let flight_s = arrival_s - w.emission_s;
+        let cycles = self.p.carrier_hz * flight_s;
+        let phase = wrap_pi(acc.fit.phase[0] - 2.0 * PI * (cycles - cycles.floor()));
+        let quality = if acc.clipped {
+            ArrivalQuality::Clipped
+        } else if acc.marginal || snr_db < self.p.marginal_db {
+            ArrivalQuality::Marginal
+        } else {
+            ArrivalQuality::Good
+        };
+        ChannelArrival {
+            arrival_s,
+            range_m: self.p.sound_speed * flight_s,
+            snr_db,
+            phase_rad: phase as f32,
+            quality,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

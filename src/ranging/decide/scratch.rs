@@ -1,0 +1,168 @@
+//! The decision's scratch: the loaded region (samples and weights), the
+//! carrier and nuisance tables and the buffers of the noise estimates and
+//! the two-path grid, all sized once in `Decider::new`; what loads a
+//! region and masks its impulsive samples.
+
+use super::grid::GRID_SUMS;
+use super::rules::{IMPULSE_OVER_Q75, PATHS_PEAK_MAX};
+use super::View;
+use crate::ranging::fit::{trend, Region, TREND_TERMS};
+
+/// The preallocated buffers of the decision (no call allocates: every
+/// `push`/`extend` stays within the capacity `Decider::new` gave).
+#[derive(Debug)]
+pub(crate) struct DecideScratch {
+    /// Noise-median subsample of the coarse outputs.
+    pub(super) med: Vec<f32>,
+    /// Per-segment raw noise variances.
+    pub(super) seg: Vec<f64>,
+    /// The loaded region's samples ...
+    pub(super) y: Vec<f64>,
+    /// ... and their weights (0: masked).
+    pub(super) w: Vec<f64>,
+    /// Carrier tables sin/cos(ω m) over any region, computed once.
+    pub(super) sn: Vec<f64>,
+    pub(super) cn: Vec<f64>,
+    /// |y| over a candidate's core (the impulse mask's percentile).
+    pub(super) absy: Vec<f64>,
+    /// Orthonormal nuisance basis over one noise segment.
+    pub(super) seg_basis: Vec<[f64; TREND_TERMS]>,
+    /// `trend(m, trend_len)` for `m < trend_len`: the nuisance basis of the
+    /// region size last prepared (`prepare_trend`), shared by its fits.
+    pub(super) trend_tab: Vec<[f64; TREND_TERMS]>,
+    pub(super) trend_len: usize,
+    /// Clipped samples in the loaded region.
+    pub(super) clipped: usize,
+    /// Per-start sums of the two-path grid (see `Decider::joint_grid`).
+    pub(super) grid_sums: Vec<[f64; GRID_SUMS]>,
+}
+
+/// Gram–Schmidt of the nuisance basis over `len` samples.
+pub(super) fn orthonormal_trend(len: usize) -> Vec<[f64; TREND_TERMS]> {
+    let mut q: Vec<[f64; TREND_TERMS]> = (0..len).map(|m| trend(m, len)).collect();
+    for j in 0..TREND_TERMS {
+        for i in 0..j {
+            let d: f64 = q.iter().map(|r| r[i] * r[j]).sum();
+            for r in q.iter_mut() {
+                r[j] -= d * r[i];
+            }
+        }
+        let n = q.iter().map(|r| r[j] * r[j]).sum::<f64>().sqrt();
+        for r in q.iter_mut() {
+            r[j] /= n;
+        }
+    }
+    q
+}
+
+/// The nuisance part of a fit at region index `m` of `len`.
+#[inline]
+pub(super) fn dot_trend(coef: &[f64], m: usize, len: usize) -> f64 {
+    trend(m, len).iter().zip(coef).map(|(t, c)| t * c).sum()
+}
+
+impl DecideScratch {
+    /// Loads raw samples `[a, b)` into the region scratch.
+    ///
+    /// The margins (`Spans`) guarantee the region lies inside the view and
+    /// fits the scratch: a debug build asserts it (a region that does not
+    /// fit fails a test instead of reading 0.0 or being cut); a release
+    /// build cuts it to the scratch, never allocating on the hot path.
+    pub(super) fn load(&mut self, v: &View, a: i64, b: i64, clip: f32) {
+        self.y.clear();
+        self.w.clear();
+        let cap = self.y.capacity() as i64;
+        debug_assert!(b - a <= cap, "region of {} samples, scratch {cap}", b - a);
+        debug_assert!(
+            a >= v.raw_base && b <= v.raw_base + v.raw.len() as i64,
+            "region [{a}, {b}) outside the buffer [{}, {})",
+            v.raw_base,
+            v.raw_base + v.raw.len() as i64
+        );
+        let b = b.min(a + cap);
+        self.clipped = 0;
+        for n in a..b {
+            let x = v.raw_at(n);
+            let clipped = x.abs() >= clip;
+            self.clipped += clipped as usize;
+            self.y.push(x as f64);
+            // Clipped samples stay in the fit: a saturated carrier keeps
+            // its phase and its edges, and leaving them out can leave too
+            // few samples (the shape allowance grows instead, see `check`).
+            // Measured at 2 × full scale (`examples/ranging_clipped_diag.rs`):
+            // the delay is then at the censored-data CRB; leaving them out
+            // of a final refit (1.5–2× the RMSE) or a censored active-set
+            // refit (1.1–1.4×) did worse.
+            self.w.push(1.0);
+        }
+    }
+
+    /// Masks samples far above the 75th percentile of |y| over `[a, b)` of
+    /// the loaded region (impulsive noise), and above 3 × `pulse_amp` (the
+    /// amplitude the detection implies: no sample of one path, or of two
+    /// adding, exceeds it), returns how many were masked.
+    pub(super) fn mask_impulses(
+        &mut self,
+        a: usize,
+        b: usize,
+        sigma: f64,
+        pulse_amp: f64,
+        outlier_k: f64,
+    ) -> usize {
+        let b = b.min(self.y.len());
+        if a >= b {
+            return 0;
+        }
+        self.absy.clear();
+        for m in a..b {
+            if self.w[m] > 0.0 {
+                self.absy.push(self.y[m].abs());
+            }
+        }
+        if self.absy.len() < 8 {
+            return 0;
+        }
+        let k = self.absy.len() * 3 / 4;
+        let (_, q75, _) = self.absy.select_nth_unstable_by(k, |x, y| x.total_cmp(y));
+        // (When an echo cancels most of the pulse the percentile is small:
+        // the amplitude floor keeps the uncancelled samples.)
+        let limit =
+            f64::max(IMPULSE_OVER_Q75 * *q75, PATHS_PEAK_MAX * pulse_amp) + outlier_k * sigma;
+        let mut masked = 0;
+        for m in 0..self.y.len() {
+            if self.w[m] > 0.0 && self.y[m].abs() > limit {
+                self.w[m] = 0.0;
+                masked += 1;
+            }
+        }
+        masked
+    }
+
+    /// Tabulates the nuisance basis for regions of `len` samples (no
+    /// allocation: `len` ≤ the region scratch's capacity).
+    pub(super) fn prepare_trend(&mut self, len: usize) {
+        if self.trend_len == len || len > self.trend_tab.capacity() {
+            return;
+        }
+        self.trend_tab.clear();
+        self.trend_tab.extend((0..len).map(|m| trend(m, len)));
+        self.trend_len = len;
+    }
+
+    /// The region `[a, b)` of the loaded samples; call `prepare_trend(b − a)`
+    /// first for the tabulated nuisance basis.
+    pub(super) fn sub_region(&self, a: usize, b: usize) -> Region<'_> {
+        let reg = Region::new(
+            &self.y[a..b],
+            &self.w[a..b],
+            a as f64,
+            &self.sn[a..b],
+            &self.cn[a..b],
+        );
+        if self.trend_len == b - a {
+            reg.with_trend(&self.trend_tab)
+        } else {
+            reg
+        }
+    }
+}
