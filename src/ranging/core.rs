@@ -12,7 +12,7 @@
 use super::coarse::Coarse;
 use super::combine::Combiner;
 use super::config::RangingConfig;
-use super::decide::{Decider, View, Window};
+use super::decide::{Decider, StreamMargins, View, Window};
 use super::error::RangingError;
 use super::joint::{decide_ping, Memory};
 use super::record::{PingRecord, CHANNELS};
@@ -177,13 +177,20 @@ impl RangingCore {
         let combiner = Combiner::new(&config, &decider);
         let step = coarse.step() as i64;
         let span = coarse.span() as i64;
-        let wspan = (config.window_len_s * config.sample_rate_hz).ceil() as i64 + 2;
-        let pad = (decider.pre_raw() + span + 8 + 3) / 4 * 4;
-        let cap_raw =
-            (wspan + decider.pre_raw() + decider.post_raw() + span + step + BLOCK as i64 + 64)
-                as usize;
-        let cap_coarse =
-            ((wspan + decider.post_raw() + pad + span + BLOCK as i64) / step + 32) as usize;
+        // The stream's margins, a named sum of the decision's spans
+        // (`decide::StreamMargins`), checked against what they must hold.
+        let window_samples = (config.window_len_s * config.sample_rate_hz).ceil() as i64;
+        let margins =
+            StreamMargins::new(&decider.buffers(), window_samples, span, step, BLOCK as i64);
+        debug_assert_eq!(
+            margins.fits(&decider.buffers(), window_samples, span, step, BLOCK as i64),
+            Ok(())
+        );
+        let (pad, cap_raw, cap_coarse) = (
+            margins.pad,
+            margins.cap_raw as usize,
+            margins.cap_coarse as usize,
+        );
         // Built one by one: `Vec::clone` would not keep the capacity.
         let chan = || Channel {
             raw: Vec::with_capacity(cap_raw.max(pad as usize)),

@@ -13,7 +13,7 @@ impl Decider {
     /// higher). An echo more than half a pulse later, or after a dip, keeps
     /// its own candidate; an overlapping one is left to the two-path fit.
     pub(super) fn lobe_top(&self, v: &View, q: i64, p: f32) -> i64 {
-        let reach = (self.pulse.ds / 2 / self.p.step).max(1);
+        let reach = self.spans().lobe_lags();
         let mut best = (q, p);
         for j in q + 1..=q + reach {
             let x = v.coarse_at(j);

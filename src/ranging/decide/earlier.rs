@@ -58,8 +58,7 @@ impl Decider {
             let t1 = n;
             // The candidate's region (`Spans`), a pulse shorter at the end
             // (the onset's echo ends a pulse earlier than a candidate's).
-            let base = t1 - self.spans().fit_before();
-            let end = t1 + self.spans().fit_after() - self.pulse.ds;
+            let (base, end) = self.spans().onset_region(t1);
             let end = later.map_or(end, |l| end.min(l.floor() as i64));
             self.s.load(v, base, end, self.p.clip);
             let clipped = self.s.clipped > 0;
@@ -99,7 +98,9 @@ impl Decider {
             }
             // The grid may be moved earlier (`double_sliding`) down to the
             // start of the loaded region, a pulse before the group.
-            let floor = base + self.pulse.lead_len + self.p.lead_g + 1;
+            // (The earliest onset whose `Spans::two_path_region` starts
+            // inside the loaded region.)
+            let floor = base - self.spans().two_path_region(0).0;
             let near = |a: &Accepted, slid: i64| {
                 a.tau <= n as f64 + reach && a.tau >= (n - slid) as f64 - reach
             };

@@ -3,6 +3,7 @@
 //! check and the evidence rules pass.
 
 use super::rules::*;
+use super::spans::TWO_PATH_CUT_SLACK;
 use super::{Accepted, Decider, Mode, TwoPathMiss, View};
 use crate::ranging::fit::{lsq, refine, wrap_pi, LsFit};
 
@@ -24,21 +25,21 @@ impl Decider {
         a_coarse: f64,
         mode: Mode,
     ) -> Option<Accepted> {
-        let s = self.p.step;
+        let sp = self.spans();
+        let reach = sp.lag_reach();
         let sigma = sigma2.sqrt();
         // One region covers every fit below.
-        let base = cq - self.spans().fit_before();
-        let end = cq + self.spans().fit_after();
+        let (base, end) = sp.candidate_region(cq);
         self.s.load(v, base, end, self.p.clip);
         let clipped_any = self.s.clipped > 0;
-        let core_a = (cq - 2 * s - base).max(0) as usize;
-        let core_b = (cq + self.pulse.ds + 2 * s - base).max(0) as usize;
+        let core_a = (cq - reach - base).max(0) as usize;
+        let core_b = (cq + self.pulse.ds + reach - base).max(0) as usize;
         let impulses = self
             .s
             .mask_impulses(core_a, core_b, sigma, a_coarse, self.p.outlier_k);
 
         // 1. Single path.
-        let ti = self.best_integer_lag(base, cq - 2 * s, top.max(cq) + 2 * s);
+        let ti = self.best_integer_lag(base, cq - reach, top.max(cq) + reach);
         if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0, mode) {
             // (Clipping caps the coarse peak and the fitted energy alike.)
             if !(clipped_any || self.effective_amp(&acc.fit) >= FIT_COARSE_SHARE * a_coarse) {
@@ -49,7 +50,7 @@ impl Decider {
             // few samples late, within the shape tolerance: when the single
             // path leaves more than noise, the two-path model decides.
             if self.overlap_suspected(&acc, sigma2) {
-                let (lo, hi) = (cq - self.pulse.ds - 2 * s, cq + self.pulse.ds + 2 * s);
+                let (lo, hi) = sp.onset_search(cq);
                 if let Some(two) = self.two_path_from_onsets(
                     base,
                     (lo, hi),
@@ -72,7 +73,7 @@ impl Decider {
             return None;
         }
         // 2. Direct path overlapped by an echo.
-        let (lo, hi) = (cq - self.pulse.ds - 2 * s, cq + self.pulse.ds + 2 * s);
+        let (lo, hi) = sp.onset_search(cq);
         self.two_path_from_onsets(
             base,
             (lo, hi),
@@ -143,9 +144,9 @@ impl Decider {
         impulses: bool,
         mode: Mode,
     ) -> Option<Accepted> {
-        let a = (ti - self.p.lead_g - 2 - base).max(0) as usize;
-        let b =
-            ((ti + self.pulse.ds + self.p.trail_g + 2 - base).max(0) as usize).min(self.s.y.len());
+        let (sa, sb) = self.spans().single_region(ti);
+        let a = (sa - base).max(0) as usize;
+        let b = ((sb - base).max(0) as usize).min(self.s.y.len());
         if b <= a + 4 {
             return None;
         }
@@ -268,12 +269,10 @@ impl Decider {
         // The onset can lock onto a strong overlap up to `lead_len` after
         // the true start: search the direct path's start over that span
         // jointly with the echo delay, on the integer grid, in one fixed region.
-        let a = (t1 - self.pulse.lead_len - self.p.lead_g - 1 - base).max(0) as usize;
-        let b =
-            ((t1 + self.pulse.lead_len + self.pulse.max_delta + self.pulse.ds + self.p.trail_g + 1
-                - base)
-                .max(0) as usize)
-                .min(self.s.y.len());
+        // (Cut to the loaded region: `Spans::fits`.)
+        let (ga, gb) = self.spans().two_path_region(t1);
+        let a = (ga - base).max(0) as usize;
+        let b = ((gb - base).max(0) as usize).min(self.s.y.len());
         if b <= a + 4 {
             return Err(TwoPathMiss::Rejected);
         }
@@ -294,8 +293,12 @@ impl Decider {
         let (r1, r2) = (best.0, best.1);
         // Refine and check on the region the two paths actually cover, so
         // that a later (bottom) echo beyond them is not counted against them.
-        let b =
-            b.min(a + (r2.ceil() as usize) + self.pulse.ds as usize + self.p.trail_g as usize + 2);
+        let b = b.min(
+            a + (r2.ceil() as usize)
+                + self.pulse.ds as usize
+                + self.p.trail_g as usize
+                + TWO_PATH_CUT_SLACK as usize,
+        );
         // The refinement keeps the echo at least `MIN_ECHO_DELAY_SAMPLES`
         // behind the direct path, like the grid: two near-equal paths of
         // opposite sign a fraction of a sample apart cancel into the

@@ -48,7 +48,7 @@ mod scores;
 mod scratch;
 mod spans;
 
-pub(crate) use spans::Spans;
+pub(crate) use spans::{Buffers, Spans, StreamMargins};
 
 use self::rules::*;
 use self::scratch::{orthonormal_trend, DecideScratch};
@@ -149,11 +149,9 @@ pub(crate) struct DecideParams {
     groups: CarrierGroups,
     /// Raw samples one coarse output reads.
     coarse_span: i64,
-    /// Samples needed before a window's first sample (`Spans::pre_raw` of
-    /// the waveform the buffers were sized for).
-    pre_raw: i64,
-    /// Samples needed after a window's last sample (`Spans::post_raw`).
-    post_raw: i64,
+    /// The margins and buffer sizes of the waveform the decider was built
+    /// for (`Spans::buffers`): a waveform switched to later must fit them.
+    buffers: Buffers,
 }
 
 /// The pulse model in use and what is derived from it: built with the
@@ -254,9 +252,11 @@ impl Decider {
             trail_g,
             max_delta,
             coarse_span: coarse.span() as i64,
+            lead_len,
         };
-        let (pre_raw, post_raw) = (spans.pre_raw(), spans.post_raw());
-        let region_cap = spans.region_len() as usize;
+        let buffers = spans.buffers();
+        debug_assert_eq!(spans.fits(&buffers), Ok(()));
+        let region_cap = buffers.region_cap as usize;
         let model_omega = model.omega;
         let unit: Vec<f32> = (0..coarse.span() + 8)
             .map(|i| config.waveform.value_at(i as f64 / fs, UNIT_PHASE_RAD) as f32)
@@ -283,8 +283,7 @@ impl Decider {
                 onset_ratio: 10f64.powf(d.onset_threshold_db as f64 / 10.0),
                 groups: CarrierGroups::new(config.waveform.carrier_hz, fs),
                 coarse_span: coarse.span() as i64,
-                pre_raw,
-                post_raw,
+                buffers,
             },
             pulse: PulseParams {
                 model,
@@ -313,19 +312,24 @@ impl Decider {
                 trend_tab: Vec::with_capacity(region_cap),
                 trend_len: 0,
                 clipped: 0,
-                grid_sums: Vec::with_capacity((2 * lead_len + max_delta + 4) as usize),
+                grid_sums: Vec::with_capacity(buffers.grid_cap as usize),
             },
         }
     }
 
     /// Samples needed before a window's first sample (`Spans::pre_raw`).
     pub fn pre_raw(&self) -> i64 {
-        self.p.pre_raw
+        self.p.buffers.pre_raw
     }
 
     /// Samples needed after a window's last sample (`Spans::post_raw`).
     pub fn post_raw(&self) -> i64 {
-        self.p.post_raw
+        self.p.buffers.post_raw
+    }
+
+    /// The margins and buffer sizes the decider was built with.
+    pub fn buffers(&self) -> Buffers {
+        self.p.buffers
     }
 
     /// Switches the pulse model to `config.waveform` (a learned envelope,
@@ -363,6 +367,7 @@ impl Decider {
         self.pulse.ds = ds;
         self.pulse.model = model;
         self.pulse.tol = d.shape_tolerance as f64;
+        debug_assert_eq!(self.spans().fits(&self.p.buffers), Ok(()));
     }
 
     /// The spans of the current pulse model (`set_waveform` may shorten
@@ -375,6 +380,7 @@ impl Decider {
             trail_g: self.p.trail_g,
             max_delta: self.pulse.max_delta,
             coarse_span: self.p.coarse_span,
+            lead_len: self.pulse.lead_len,
         }
     }
 
@@ -544,7 +550,7 @@ impl Decider {
             if (cq + self.pulse.ds) as f64 / fs < earliest_s {
                 continue;
             }
-            if (cq - self.pulse.ds - 2 * self.p.step) as f64 / fs >= end_s {
+            if (cq - self.spans().late_candidate()) as f64 / fs >= end_s {
                 break;
             }
             tried += 1;

@@ -4,9 +4,10 @@ use super::*;
 use crate::ranging::config::DetectorChoice;
 use crate::waveform::Waveform;
 
-#[test]
-fn every_fit_region_fits_the_margins_and_the_scratch() {
+/// Deciders over the rates and envelopes the margins must hold for.
+fn deciders() -> Vec<(String, RangingConfig, Decider)> {
     use crate::waveform::Envelope;
+    let mut out = vec![];
     for fs in [25e3, 40e3, 48e3, 96e3, 192e3] {
         for wf in [
             Waveform::default(),
@@ -19,21 +20,129 @@ fn every_fit_region_fits_the_margins_and_the_scratch() {
                 ..RangingConfig::default()
             };
             let coarse = Coarse::new(&wf, fs, config.detection.detector);
-            let d = Decider::new(&config, &coarse);
-            let sp = d.spans();
-            let w = crate::ranging::core::window_for(&config, 3);
-            // The earliest and the latest candidate lag the search tries,
-            // and an onset group at the window's first sample.
-            for cq in [w.n0, w.n1 + sp.late_candidate() - 1] {
-                let (a, b) = (cq - sp.fit_before(), cq + sp.fit_after());
-                assert!(a >= w.n0 - d.p.pre_raw, "fs {fs} {wf:?}: starts {a}");
-                assert!(b <= w.n1 + d.p.post_raw, "fs {fs} {wf:?}: ends {b}");
-                assert!((b - a) as usize <= d.s.y.capacity(), "fs {fs}: {}", b - a);
-            }
-            // The coarse outputs one lag past the window's last.
-            let (_, qb) = d.lag_range(&w);
-            assert!((qb + 1) * sp.step + sp.coarse_span <= w.n1 + d.p.post_raw);
+            out.push((
+                format!("fs {fs} {wf:?}"),
+                config,
+                Decider::new(&config, &coarse),
+            ));
         }
+    }
+    out
+}
+
+#[test]
+fn every_fit_region_fits_the_margins_and_the_scratch() {
+    for (name, config, d) in deciders() {
+        let sp = d.spans();
+        let buf = d.buffers();
+        assert_eq!(sp.fits(&buf), Ok(()), "{name}");
+        // The scratch the decider allocated holds what `Buffers` says.
+        assert!(d.s.y.capacity() as i64 >= buf.region_cap, "{name}");
+        assert!(d.s.sn.len() as i64 >= buf.region_cap, "{name}");
+        assert!(d.s.grid_sums.capacity() as i64 >= buf.grid_cap, "{name}");
+        // An actual window: the earliest and the latest candidate's region
+        // inside the samples the stream keeps for it.
+        let w = crate::ranging::core::window_for(&config, 3);
+        for cq in [w.n0, w.n1 + sp.late_candidate() - 1] {
+            let (a, b) = sp.candidate_region(cq);
+            assert!(a >= w.n0 - d.pre_raw(), "{name}: starts {a}");
+            assert!(b <= w.n1 + d.post_raw(), "{name}: ends {b}");
+        }
+        // The coarse outputs one lag past the window's last.
+        let (_, qb) = d.lag_range(&w);
+        assert!(
+            qb * sp.step + sp.coarse_span <= w.n1 + d.post_raw(),
+            "{name}"
+        );
+        // The stream margins the core builds hold what they must.
+        let ws = (config.window_len_s * config.sample_rate_hz).ceil() as i64;
+        let m = StreamMargins::new(&buf, ws, sp.coarse_span, sp.step, 2048);
+        assert_eq!(
+            m.fits(&buf, ws, sp.coarse_span, sp.step, 2048),
+            Ok(()),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn widening_a_span_without_widening_the_buffers_fails_the_check() {
+    for (name, _, d) in deciders() {
+        let sp = d.spans();
+        let buf = d.buffers();
+        let miss = |wider: Spans| wider.fits(&buf).map_err(|e| e.what);
+        // A wider lead guard: the single-path region starts before the
+        // loaded region (and the loaded region before the kept samples).
+        let e = miss(Spans {
+            lead_g: sp.lead_g + 1,
+            ..sp
+        });
+        assert_eq!(e, Err("samples before the window"), "{name}");
+        let e = miss(Spans {
+            trail_g: sp.trail_g + 1,
+            ..sp
+        });
+        assert!(
+            matches!(e, Err("samples after the window" | "region scratch")),
+            "{name}: {e:?}"
+        );
+        let e = miss(Spans {
+            max_delta: sp.max_delta + 1,
+            ..sp
+        });
+        assert!(
+            matches!(e, Err("samples after the window" | "region scratch")),
+            "{name}: {e:?}"
+        );
+        let e = miss(Spans {
+            lead_len: sp.lead_len + 2,
+            ..sp
+        });
+        assert_eq!(e, Err("two-path grid starts"), "{name}");
+        // Buffers one sample short of what the spans need.
+        for short in [
+            Buffers {
+                pre_raw: buf.pre_raw - 1,
+                ..buf
+            },
+            // (`post_raw` holds one sample more than the latest
+            // candidate's region reads: the candidate lag is exclusive.)
+            Buffers {
+                post_raw: buf.post_raw - 2,
+                ..buf
+            },
+            Buffers {
+                region_cap: buf.region_cap - 1,
+                ..buf
+            },
+        ] {
+            assert!(sp.fits(&short).is_err(), "{name}: {short:?}");
+        }
+        // The stream margins, built for the decider's buffers, do not hold
+        // a pre margin four lags wider (the pad) or a raw buffer short by
+        // a sample.
+        let (ws, block) = (8000, 2048);
+        let m = StreamMargins::new(&buf, ws, sp.coarse_span, sp.step, block);
+        let wider = Buffers {
+            pre_raw: m.pad + 1,
+            ..buf
+        };
+        assert_eq!(
+            m.fits(&wider, ws, sp.coarse_span, sp.step, block)
+                .map_err(|e| e.what),
+            Err("pad before the first sample"),
+            "{name}"
+        );
+        let short = StreamMargins {
+            cap_raw: ws + 2 + buf.pre_raw + buf.post_raw - 1,
+            ..m
+        };
+        assert!(
+            short
+                .fits(&buf, ws, sp.coarse_span, sp.step, block)
+                .is_err(),
+            "{name}"
+        );
     }
 }
 
