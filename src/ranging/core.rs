@@ -169,7 +169,7 @@ impl RangingCore {
             None => config,
         };
         let mut decider = Decider::new(&sizing, &coarse);
-        let mut unit = Vec::with_capacity(coarse.span() + 8);
+        let mut unit = Vec::with_capacity(Decider::unit_len(&coarse));
         let learning_tolerance = shape.as_ref().map_or(0.0, |e| e.learning_tolerance());
         if shape.is_some() {
             decider.set_waveform(&learning(&config, learning_tolerance), &coarse, &mut unit);

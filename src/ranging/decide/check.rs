@@ -47,7 +47,7 @@ impl Decider {
             taus.iter().copied().fold(f64::NEG_INFINITY, f64::max) + self.pulse.model.len_samples;
         let (mut lead_e, mut lead_n, mut trail_e, mut trail_n) = (0.0, 0.0, 0.0, 0.0);
         // Per-quarter normal equations of the residual on the path basis.
-        let mut q = [[0.0f64; 5]; 4];
+        let mut q = [[0.0f64; 5]; QUARTERS];
         // Energy the paths explain, in total and over the last
         // `burst_len` samples (a ring of per-sample contributions).
         let mut ring = [0.0f64; BURST_RING];
@@ -89,8 +89,8 @@ impl Decider {
                 trail_n += w;
             } else if taus.len() == 1 {
                 let x = n - taus[0];
-                let j =
-                    ((x / self.pulse.model.len_samples * 4.0).floor() as i64).clamp(0, 3) as usize;
+                let j = ((x / self.pulse.model.len_samples * QUARTERS as f64).floor() as i64)
+                    .clamp(0, QUARTERS as i64 - 1) as usize;
                 q[j][0] += w * u0 * u0;
                 q[j][1] += w * u0 * v0;
                 q[j][2] += w * v0 * v0;
@@ -99,7 +99,7 @@ impl Decider {
             }
         }
         let guard_allowance =
-            GUARD_SHARE_OF_TOLERANCE * tol / self.pulse.tol.max(1e-6) * f.path_energy;
+            GUARD_SHARE_OF_TOLERANCE * tol / self.pulse.tol.max(TOL_FLOOR) * f.path_energy;
         if !guard_quiet(lead_e, lead_n, sigma2, guard_allowance)
             || !guard_quiet(trail_e, trail_n, sigma2, guard_allowance)
         {
@@ -131,7 +131,7 @@ impl Decider {
     /// that cancel each other have little, whatever their amplitudes.
     pub(super) fn effective_amp(&self, f: &LsFit) -> f64 {
         let unit = 0.5 * self.pulse.model.len_samples * self.pulse.model.wf.energy_fraction();
-        (f.path_energy / unit.max(1e-9)).sqrt()
+        (f.path_energy / unit.max(DENOM_FLOOR)).sqrt()
     }
 
     /// Strong enough to be a detection on its own?
@@ -140,12 +140,17 @@ impl Decider {
     /// threshold; one confirmed inside a band the whole confirm threshold
     /// (the band's other lags are noise it competed with).
     pub(super) fn strong_enough(&self, amp: f64, sigma2: f64, mode: Mode) -> bool {
-        let snr = amp * amp / (2.0 * sigma2);
         let share = match mode {
             Mode::Search => SEARCH_EVIDENCE_SHARE,
             Mode::Confirm | Mode::Gate(_) => 1.0,
         };
-        snr * self.pulse.model.len_samples / 2.0 >= share * self.ratio(mode)
+        explains_threshold(
+            amp,
+            sigma2,
+            self.pulse.model.len_samples,
+            share,
+            self.ratio(mode),
+        )
     }
 
     /// Whether an accepted single path left more than noise (its residual
@@ -156,7 +161,11 @@ impl Decider {
         self.p.two_path && !acc.clipped && acc.fit.rss > sigma2 * chi2_upper(acc.fit.dof)
     }
 
-    /// Masks samples of `[a, b)` whose residual exceeds k·σ + A/3.
+    /// Masks samples of `[a, b)` inside the fitted paths whose residual
+    /// exceeds k·σ + A (`outlier_sigmas` noise deviations beyond the
+    /// largest misfit a path of amplitude A can leave: the whole path),
+    /// unless more than `MAX_OUTLIERS` or one in
+    /// `OUTLIER_REGION_DIVISOR_EMPIRICAL` of the region's samples are.
     pub(super) fn mask_outliers(
         &mut self,
         a: usize,
@@ -166,7 +175,7 @@ impl Decider {
         sigma2: f64,
     ) -> usize {
         let limit = self.p.outlier_k * sigma2.sqrt() + fit.amp[0];
-        let mut idx = [0usize; 64];
+        let mut idx = [0usize; MAX_OUTLIERS];
         let mut count = 0;
         let reg = self.s.sub_region(a, b);
 
@@ -201,7 +210,7 @@ impl Decider {
                 count += 1;
             }
         }
-        if count == 0 || count > (b - a) / 4 || count > idx.len() {
+        if count == 0 || count > (b - a) / OUTLIER_REGION_DIVISOR_EMPIRICAL || count > idx.len() {
             return 0;
         }
         for &m in &idx[..count] {

@@ -3,7 +3,7 @@
 //! energy before an accepted arrival (or inside a band the other channels
 //! point to) are verified by the same fits.
 
-use super::rules::MAX_ONSET_TRIES;
+use super::rules::{onset_strong, MAX_ONSET_TRIES, ONSET_STOP_GROUPS};
 use super::{Accepted, Decider, Mode, View};
 
 impl Decider {
@@ -40,7 +40,7 @@ impl Decider {
         // Groups on a grid of `gl` samples (absolute, so chunking and the
         // caller's `tau` do not move it), ending two groups before `tau`.
         let first = ((tau - self.p.lookback as f64).max(from) / glf).ceil() as i64;
-        let last = ((tau - 2.0 * glf) / glf).floor() as i64;
+        let last = ((tau - ONSET_STOP_GROUPS * glf) / glf).floor() as i64;
         let thr = self.p.onset_ratio * 2.0 * sigma2;
         // A verified fit must start near its group: the two-path grid
         // searches ± `lead_len` around an onset found within the group.
@@ -71,9 +71,8 @@ impl Decider {
                     .mask_impulses(core_a, core_b, sigma2.sqrt(), amp, self.p.outlier_k)
                     > 0;
             let ti = self.best_integer_lag(base, t1 - gl, t1 + gl);
-            // The onset must carry the group's energy: a direct path at
-            // least 6 dB above the noise per sample (A²/2 ≥ 4σ²).
-            let strong = |a: &Accepted| a.fit.amp[0] * a.fit.amp[0] / 2.0 >= 4.0 * sigma2;
+            // The onset must carry the group's energy (`onset_strong`).
+            let strong = |a: &Accepted| onset_strong(a.fit.amp[0], sigma2);
             if let Some(acc) = self.single(base, ti, sigma2, clipped, impulses, Mode::Search) {
                 if strong(&acc) {
                     if self.overlap_suspected(&acc, sigma2) {

@@ -1,7 +1,7 @@
 //! The joint integer grid of the two-path hypothesis: every pair of
 //! integer direct start and echo delay, one small solve per pair.
 
-use super::rules::{GRID_TIE, MIN_ECHO_DELAY_SAMPLES};
+use super::rules::{GRID_TIE, MIN_ECHO_DELAY_SAMPLES_EMPIRICAL};
 use super::Decider;
 use crate::ranging::fit::{trend, GridNuisance, MAX_BASIS, TREND_TERMS};
 
@@ -12,7 +12,7 @@ pub(super) const GRID_SUMS: usize = 5 + 2 * TREND_TERMS;
 impl Decider {
     /// The least-squares two-path fit of the loaded sub-region `[a, b)` at
     /// every pair of integer starts: the direct path at `r1 ∈ [lo1, hi1]`,
-    /// the echo at `r1 + d`, `d ∈ [MIN_ECHO_DELAY_SAMPLES, max_delta]`
+    /// the echo at `r1 + d`, `d ∈ [MIN_ECHO_DELAY_SAMPLES_EMPIRICAL, max_delta]`
     /// (region-relative samples). Returns the best `(r1, r2, rss)`
     /// (`rss = ∞` if none solves).
     ///
@@ -34,10 +34,13 @@ impl Decider {
         const FAIL: (i64, i64, f64) = (0, 0, f64::INFINITY);
         let len = b.saturating_sub(a);
         let ds = self.pulse.ds as usize;
-        let dmin = MIN_ECHO_DELAY_SAMPLES as i64;
+        let dmin = MIN_ECHO_DELAY_SAMPLES_EMPIRICAL as i64;
         let lo1 = lo1.max(0);
         let hi_r = hi1 + self.pulse.max_delta;
-        if len < 8 || hi1 < lo1 || (hi_r - lo1 + 1) as usize > self.s.grid_sums.capacity() {
+        if len < MAX_BASIS + 1
+            || hi1 < lo1
+            || (hi_r - lo1 + 1) as usize > self.s.grid_sums.capacity()
+        {
             return FAIL;
         }
         let (y, w) = (&self.s.y[a..b], &self.s.w[a..b]);

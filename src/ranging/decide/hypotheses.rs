@@ -3,7 +3,7 @@
 //! check and the evidence rules pass.
 
 use super::rules::*;
-use super::spans::TWO_PATH_CUT_SLACK;
+use super::spans::{SINGLE_REFINE_SAMPLES, SMOOTH_REFINE_SAMPLES, TWO_PATH_CUT_SLACK};
 use super::{Accepted, Decider, Mode, TwoPathMiss, View};
 use crate::ranging::fit::{lsq, refine, wrap_pi, LsFit};
 
@@ -42,7 +42,7 @@ impl Decider {
         let ti = self.best_integer_lag(base, cq - reach, top.max(cq) + reach);
         if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0, mode) {
             // (Clipping caps the coarse peak and the fitted energy alike.)
-            if !(clipped_any || self.effective_amp(&acc.fit) >= FIT_COARSE_SHARE * a_coarse) {
+            if !(clipped_any || carries_coarse_peak(self.effective_amp(&acc.fit), a_coarse)) {
                 return None;
             }
             // A direct path and an echo a few samples behind it (inverted,
@@ -93,7 +93,7 @@ impl Decider {
     /// the later one then does not bracket the start). The fit must carry
     /// the candidate's coarse energy: its paths' effective amplitude at
     /// least half `a_coarse` (a click whose samples were masked leaves
-    /// less), its direct path at least `DIRECT_SHARE` of it.
+    /// less), its direct path at least `DIRECT_SHARE_EMPIRICAL` of it.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn two_path_from_onsets(
         &mut self,
@@ -107,8 +107,8 @@ impl Decider {
         mode: Mode,
     ) -> Option<Accepted> {
         let carries = |d: &Self, acc: &Accepted| {
-            d.effective_amp(&acc.fit) >= FIT_COARSE_SHARE * a_coarse
-                && acc.fit.amp[0] >= DIRECT_SHARE * a_coarse
+            carries_coarse_peak(d.effective_amp(&acc.fit), a_coarse)
+                && direct_carries_share(acc.fit.amp[0], a_coarse)
         };
         let t1 = self.onset_lag(base, lags.0, lags.1);
         if let Some(acc) = self
@@ -147,13 +147,17 @@ impl Decider {
         let (sa, sb) = self.spans().single_region(ti);
         let a = (sa - base).max(0) as usize;
         let b = ((sb - base).max(0) as usize).min(self.s.y.len());
-        if b <= a + 4 {
+        if b <= a + MIN_REGION_SAMPLES_EMPIRICAL {
             return None;
         }
         let rel = (ti - base) as f64;
         // The integer matched-filter peak of a rectangular tone is flat to
         // within noise over a couple of samples: search ±2 there.
-        let span = if self.pulse.model.rect { 2.0 } else { 1.0 };
+        let span = if self.pulse.model.rect {
+            SINGLE_REFINE_SAMPLES as f64
+        } else {
+            SMOOTH_REFINE_SAMPLES as f64
+        };
         let mut refit = false;
         let (mut tau, mut fit) = {
             self.s.prepare_trend(b - a);
@@ -273,7 +277,7 @@ impl Decider {
         let (ga, gb) = self.spans().two_path_region(t1);
         let a = (ga - base).max(0) as usize;
         let b = ((gb - base).max(0) as usize).min(self.s.y.len());
-        if b <= a + 4 {
+        if b <= a + MIN_REGION_SAMPLES_EMPIRICAL {
             return Err(TwoPathMiss::Rejected);
         }
         let r0 = t1 - base - a as i64;
@@ -299,7 +303,7 @@ impl Decider {
                 + self.p.trail_g as usize
                 + TWO_PATH_CUT_SLACK as usize,
         );
-        // The refinement keeps the echo at least `MIN_ECHO_DELAY_SAMPLES`
+        // The refinement keeps the echo at least `MIN_ECHO_DELAY_SAMPLES_EMPIRICAL`
         // behind the direct path, like the grid: two near-equal paths of
         // opposite sign a fraction of a sample apart cancel into the
         // pulse's derivative, short transients at its edges, which can
@@ -307,7 +311,7 @@ impl Decider {
         let (tau, fit) = {
             self.s.prepare_trend(b - a);
             let reg = self.s.sub_region(a, b);
-            let d = MIN_ECHO_DELAY_SAMPLES;
+            let d = MIN_ECHO_DELAY_SAMPLES_EMPIRICAL;
             let (t, _) = refine(
                 &self.pulse.model,
                 &reg,
@@ -354,16 +358,13 @@ impl Decider {
                 [rel, 0.0],
                 1,
                 0,
-                rel - 3.0,
-                rel + 3.0,
+                rel - SINGLE_RESEARCH_SAMPLES,
+                rel + SINGLE_RESEARCH_SAMPLES,
             );
             // Only if the two paths explain the samples down to the noise:
             // a misfit neither model explains (a burst a sample longer
             // than the pulse, a distorted pulse) keeps the single path.
-            if !(fit.rss < one.rss - LR_MARGIN * sigma2
-                && fit.rss <= sigma2 * chi2_upper(fit.dof)
-                && tau <= rel + 1.0)
-            {
+            if !two_paths_beat_one(fit.rss, fit.dof, one.rss, tau, rel, sigma2) {
                 return Err(TwoPathMiss::Rejected);
             }
         }
@@ -411,13 +412,13 @@ impl Decider {
         let (mut sw, mut swt) = (1.0, tau);
         for k in [-1.0, 1.0] {
             let t = tau + k;
-            if t < 0.0 || t + MIN_ECHO_DELAY_SAMPLES > tau2 {
+            if t < 0.0 || t + MIN_ECHO_DELAY_SAMPLES_EMPIRICAL > tau2 {
                 continue;
             }
             let f = lsq(&self.pulse.model, &reg, &[t, tau2], true);
             let d = (f.rss - fit.rss) / (2.0 * sigma2);
             if d.is_finite() {
-                let wk = (-d.max(-40.0)).exp();
+                let wk = (-d.max(-MAX_LOG_WEIGHT)).exp();
                 sw += wk;
                 swt += wk * t;
             }

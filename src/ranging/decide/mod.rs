@@ -220,6 +220,30 @@ enum TwoPathMiss {
     Rejected,
 }
 
+/// The per-call state of one decision (on the stack, never in the
+/// decider): the window, the mode, its coarse lags `[qa, qb)`, the
+/// candidate threshold (coarse power), the span arrivals may lie in and
+/// the raw noise variance (NaN until a candidate needs it).
+#[derive(Clone, Copy, Debug)]
+struct Call {
+    window: Window,
+    mode: Mode,
+    qa: i64,
+    qb: i64,
+    thr: f64,
+    earliest_s: f64,
+    end_s: f64,
+    sigma2: f64,
+}
+
+impl Call {
+    /// Rule "inside the window": an arrival in `[earliest_s, end_s)` (the
+    /// window, or its band, after a late echo of the previous ping).
+    fn admits(&self, arrival_s: f64) -> bool {
+        arrival_s >= self.earliest_s && arrival_s < self.end_s
+    }
+}
+
 /// A fitted candidate.
 struct Accepted {
     tau: f64,
@@ -258,10 +282,10 @@ impl Decider {
         debug_assert_eq!(spans.fits(&buffers), Ok(()));
         let region_cap = buffers.region_cap as usize;
         let model_omega = model.omega;
-        let unit: Vec<f32> = (0..coarse.span() + 8)
+        let unit: Vec<f32> = (0..Decider::unit_len(coarse))
             .map(|i| config.waveform.value_at(i as f64 / fs, UNIT_PHASE_RAD) as f32)
             .collect();
-        let unit_coarse = coarse.naive(&unit, 0, 0).max(1e-30);
+        let unit_coarse = coarse.naive(&unit, 0, 0).max(POWER_FLOOR);
         Decider {
             p: DecideParams {
                 step,
@@ -296,7 +320,7 @@ impl Decider {
                 tol: d.shape_tolerance as f64,
             },
             s: DecideScratch {
-                med: Vec::with_capacity(NOISE_SUBSAMPLE + 8),
+                med: Vec::with_capacity(NOISE_SUBSAMPLE + NOISE_SUBSAMPLE_SLACK),
                 seg: Vec::with_capacity(NOISE_SEGMENTS),
                 y: Vec::with_capacity(region_cap),
                 w: Vec::with_capacity(region_cap),
@@ -317,6 +341,12 @@ impl Decider {
         }
     }
 
+    /// Samples of the unit pulse that calibrates the coarse amplitude
+    /// (the scratch `set_waveform` needs).
+    pub fn unit_len(coarse: &Coarse) -> usize {
+        coarse.span() + UNIT_PAD_SAMPLES
+    }
+
     /// Samples needed before a window's first sample (`Spans::pre_raw`).
     pub fn pre_raw(&self) -> i64 {
         self.p.buffers.pre_raw
@@ -335,7 +365,7 @@ impl Decider {
     /// Switches the pulse model to `config.waveform` (a learned envelope,
     /// `ranging::shape`) without allocating: the fit template, the pulse
     /// length and what is derived from it, the coarse response of a unit
-    /// pulse (`unit` is scratch of at least `coarse.span() + 8`), and the
+    /// pulse (`unit` is scratch of at least [`Decider::unit_len`]), and the
     /// shape check's mismatch allowance. The buffers and margins stay those
     /// of the waveform the decider was built for, which must have the
     /// longest support; a longer one is ignored.
@@ -344,7 +374,7 @@ impl Decider {
         let d = &config.detection;
         let model = PulseModel::new(config.waveform, fs);
         let ds = model.len_samples.ceil().max(1.0) as i64;
-        if ds as usize > self.pulse.hu.capacity() || coarse.span() + 8 > unit.capacity() {
+        if ds as usize > self.pulse.hu.capacity() || Decider::unit_len(coarse) > unit.capacity() {
             return;
         }
         self.pulse.lead_len = ((d.leading_fit_s * fs).round() as i64).clamp(2, ds);
@@ -361,9 +391,10 @@ impl Decider {
             .extend((0..ds).map(|i| wf.value_at(i as f64 / fs, 0.5 * PI)));
         unit.clear();
         unit.extend(
-            (0..coarse.span() + 8).map(|i| wf.value_at(i as f64 / fs, UNIT_PHASE_RAD) as f32),
+            (0..Decider::unit_len(coarse))
+                .map(|i| wf.value_at(i as f64 / fs, UNIT_PHASE_RAD) as f32),
         );
-        self.pulse.unit_coarse = coarse.naive(unit, 0, 0).max(1e-30);
+        self.pulse.unit_coarse = coarse.naive(unit, 0, 0).max(POWER_FLOOR);
         self.pulse.ds = ds;
         self.pulse.model = model;
         self.pulse.tol = d.shape_tolerance as f64;
@@ -479,6 +510,10 @@ impl Decider {
         found
     }
 
+    /// The chain: noise → candidates in time order → hypotheses (one
+    /// path, direct + echo; noise and clicks rejected by the rules) → the
+    /// first arrival inside `[earliest_s, end_s)`, or an earlier onset
+    /// before it (a direct path its echo nearly cancels).
     fn decide_inner(
         &mut self,
         v: &View,
@@ -487,92 +522,28 @@ impl Decider {
         restrict: Option<(f64, f64)>,
         mode: Mode,
     ) -> Option<ChannelArrival> {
-        let (qa, qb) = self.lag_range(w);
-        if qb <= qa {
-            return None;
-        }
-        let noise = self.coarse_noise(v, qa, qb);
-        let thr = noise * self.ratio(mode);
-        // The raw-sample noise is only needed once a candidate exists.
-        let mut sigma2 = f64::NAN;
+        // 1. Noise, the threshold and the span arrivals may lie in.
+        let mut call = self.open(v, w, prev_arrival_s, restrict, mode)?;
         let fs = self.pulse.model.fs;
-        let mut earliest_s = match prev_arrival_s {
-            Some(p) => w
-                .start_s
-                .max(p + self.pulse.model.wf.support_s() + self.p.echo_guard_s),
-            None => w.start_s,
-        };
-        let mut end_s = w.end_s;
-        if let Some((lo, hi)) = restrict {
-            earliest_s = earliest_s.max(lo);
-            end_s = end_s.min(hi);
-        }
-        let mut tried = 0;
-        let mut skip_until = i64::MIN;
-        // The coarse outputs of the window (and one either side).
-        let lo = (qa - 1 - v.coarse_base).max(0) as usize;
-        let hi = ((qb + 1 - v.coarse_base).max(0) as usize).min(v.coarse.len());
-        let thr32 = thr as f32;
-        // Inside a track gate only the gate's highest coarse lag is a
-        // candidate (the statistic whose noise-only tail `ranging::gate`
-        // derives the threshold from; a noise peak ahead of the pulse in
-        // the gate would otherwise be taken first).
-        let gate_peak = matches!(mode, Mode::Gate(_)).then(|| {
-            let (first, last) = (earliest_s * fs - self.pulse.ds as f64, end_s * fs);
-            (lo + 1..hi.saturating_sub(1))
-                .filter(|&i| {
-                    let n = ((v.coarse_base + i as i64) * self.p.step) as f64;
-                    n >= first && n < last && !v.coarse[i].is_nan()
-                })
-                .max_by(|&a, &b| v.coarse[a].total_cmp(&v.coarse[b]).then(b.cmp(&a)))
-        });
-        for i in lo + 1..hi.saturating_sub(1) {
-            if gate_peak.is_some_and(|g| g != Some(i)) {
-                continue;
-            }
-            let p32 = v.coarse[i];
-            if p32.is_nan() || p32 < thr32 {
-                continue;
-            }
-            let q = v.coarse_base + i as i64;
-            if q < qa || q >= qb {
-                continue;
-            }
-            let p = p32 as f64;
-            let (pl, pr) = (v.coarse[i - 1] as f64, v.coarse[i + 1] as f64);
-            if !(p >= pl && p > pr) {
-                continue;
-            }
-            let cq = q * self.p.step;
-            if cq < skip_until {
-                continue;
-            }
-            if (cq + self.pulse.ds) as f64 / fs < earliest_s {
-                continue;
-            }
-            if (cq - self.spans().late_candidate()) as f64 / fs >= end_s {
-                break;
-            }
-            tried += 1;
-            if tried > self.p.max_candidates {
-                break;
-            }
-            if sigma2.is_nan() {
-                sigma2 = self.raw_noise(v, w);
-            }
+        // 2. Candidates, in time order.
+        let mut scan = self.scan(v, &call);
+        while let Some(c) = self.next_candidate(v, &call, &mut scan) {
+            let sigma2 = self.raw_noise_once(v, &mut call);
             if !sigma2.is_finite() {
                 // Every noise segment clipped: no trustworthy shape check.
                 return None;
             }
-            let a_coarse = (p / self.pulse.unit_coarse).sqrt();
-            let top = self.lobe_top(v, q, p32) * self.p.step;
-            if let Some(acc) = self.evaluate(v, cq, top, sigma2, a_coarse, mode) {
+            // 3. Hypotheses and their scores: the candidate's fits.
+            let a_coarse = (c.p as f64 / self.pulse.unit_coarse).sqrt();
+            let top = self.lobe_top(v, c.q, c.p) * self.p.step;
+            if let Some(acc) = self.evaluate(v, c.cq, top, sigma2, a_coarse, mode) {
+                // 4. The first consistent arrival.
                 let arrival_s = acc.tau / fs;
-                if arrival_s >= earliest_s && arrival_s < end_s {
+                if call.admits(arrival_s) {
                     // A direct path nearly cancelled by its surface echo
                     // hardly shows in the matched filter: look just before
                     // the accepted arrival for an earlier onset.
-                    let from = (earliest_s * fs).ceil().max((w.n0) as f64);
+                    let from = (call.earliest_s * fs).ceil().max((w.n0) as f64);
                     let onset = if mode.pointed() {
                         None
                     } else {
@@ -580,35 +551,84 @@ impl Decider {
                     };
                     if let Some(e) = onset {
                         let es = e.tau / fs;
-                        if es >= earliest_s && es < arrival_s {
+                        if es >= call.earliest_s && es < arrival_s {
                             return Some(self.report(e, es, w, sigma2));
                         }
                     }
                     return Some(self.report(acc, arrival_s, w, sigma2));
                 }
             }
-            skip_until = cq + self.pulse.ds / 2;
+            scan.rejected(c.cq, self.spans().same_lobe());
         }
         // Restricted to a narrow band by the other channels: the band may
         // hold a direct path too cancelled by its echo for the matched
         // filter; look for an onset of carrier energy inside it.
         if let Some((lo, hi)) = restrict.filter(|_| !mode.pointed()) {
-            if sigma2.is_nan() {
-                sigma2 = self.raw_noise(v, w);
-            }
+            let sigma2 = self.raw_noise_once(v, &mut call);
             if sigma2.is_finite() && hi > lo {
-                let from = (earliest_s * fs).ceil();
+                let from = (call.earliest_s * fs).ceil();
                 // (`earlier_onset` stops two groups before its `tau`.)
-                let tau = end_s * fs + 2.0 * self.p.groups.len() as f64;
+                let tau = call.end_s * fs + ONSET_STOP_GROUPS * self.p.groups.len() as f64;
                 if let Some(e) = self.earlier_onset(v, tau, from, sigma2, None) {
                     let es = e.tau / fs;
-                    if es >= earliest_s && es < end_s {
+                    if call.admits(es) {
                         return Some(self.report(e, es, w, sigma2));
                     }
                 }
             }
         }
         None
+    }
+
+    /// The per-call state of a decision of `w` (`None`: the window holds
+    /// no coarse lag): its lags, the mode's candidate threshold over the
+    /// window's coarse noise, and the span `[earliest_s, end_s)` an arrival
+    /// may lie in (after a late echo of the previous ping, inside
+    /// `restrict`).
+    fn open(
+        &mut self,
+        v: &View,
+        w: &Window,
+        prev_arrival_s: Option<f64>,
+        restrict: Option<(f64, f64)>,
+        mode: Mode,
+    ) -> Option<Call> {
+        let (qa, qb) = self.lag_range(w);
+        if qb <= qa {
+            return None;
+        }
+        let noise = self.coarse_noise(v, qa, qb);
+        let thr = noise * self.ratio(mode);
+        let mut earliest_s = earliest_arrival_s(
+            w.start_s,
+            prev_arrival_s,
+            self.pulse.model.wf.support_s(),
+            self.p.echo_guard_s,
+        );
+        let mut end_s = w.end_s;
+        if let Some((lo, hi)) = restrict {
+            earliest_s = earliest_s.max(lo);
+            end_s = end_s.min(hi);
+        }
+        Some(Call {
+            window: *w,
+            mode,
+            qa,
+            qb,
+            thr,
+            earliest_s,
+            end_s,
+            sigma2: f64::NAN,
+        })
+    }
+
+    /// The raw-sample noise variance of `call`'s window, estimated the
+    /// first time a candidate needs it.
+    fn raw_noise_once(&mut self, v: &View, call: &mut Call) -> f64 {
+        if call.sigma2.is_nan() {
+            call.sigma2 = self.raw_noise(v, &call.window);
+        }
+        call.sigma2
     }
 
     fn report(&self, acc: Accepted, arrival_s: f64, w: &Window, sigma2: f64) -> ChannelArrival {

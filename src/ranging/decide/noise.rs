@@ -2,7 +2,7 @@
 //! threshold is a multiple of it) and the raw noise variance per sample
 //! (the unit of every residual rule).
 
-use super::rules::{NOISE_SEGMENTS, NOISE_SUBSAMPLE, SEGMENT_LEN};
+use super::rules::{NOISE_SEGMENTS, NOISE_SUBSAMPLE, POWER_FLOOR, SEGMENT_LEN};
 use super::{Decider, View, Window};
 use crate::ranging::fit::TREND_TERMS;
 use core::f64::consts::LN_2;
@@ -29,7 +29,7 @@ impl Decider {
             .med
             .select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
         let mean = *m as f64 / LN_2;
-        mean.max(1e-30)
+        mean.max(POWER_FLOOR)
     }
 
     /// Median over segments of the raw variance per sample left after
@@ -80,6 +80,6 @@ impl Decider {
             .s
             .seg
             .select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-        m.max(1e-30)
+        m.max(POWER_FLOOR)
     }
 }

@@ -4,21 +4,46 @@
 //! and a comment saying what it does (`docs/ranging.md`, "Decision
 //! chain", lists them all).
 
-/// Coarse outputs sampled for the noise median, at most.
+/// Coarse outputs sampled for the noise median, at most. In noise the
+/// coarse power is exponential with mean μ; the median of n samples has a
+/// relative standard deviation of 1/(√n·ln 2): 9 % (0.4 dB on the
+/// threshold) at n = 256, while the pulse, echoes and clicks occupy a few
+/// percent of the window and move the median by about as much.
 pub(super) const NOISE_SUBSAMPLE: usize = 256;
-/// Segments used for the raw-sample noise variance.
+/// Capacity of the median's buffer beyond `NOISE_SUBSAMPLE` (the stride
+/// keeps the count ≤ `NOISE_SUBSAMPLE`; never used, kept so the capacity
+/// test in `coarse_noise` never binds).
+pub(super) const NOISE_SUBSAMPLE_SLACK: usize = 8;
+/// Segments used for the raw-sample noise variance: their median ignores
+/// up to 4 segments holding a pulse, an echo or a click.
 pub(super) const NOISE_SEGMENTS: usize = 10;
-/// Length of each segment, samples.
+/// Length of each segment, samples: 64 − 8 nuisance terms leave 56
+/// degrees of freedom, a relative standard deviation of √(2/56) = 19 % per
+/// segment, ≈ 7 % for the median of 10.
 pub(super) const SEGMENT_LEN: usize = 64;
 /// Longest impulsive transient (a snapping-shrimp click), s: a fit whose
 /// explained energy sits mostly in this span is rejected.
 pub(super) const BURST_S: f64 = 1e-4;
 /// Most of the paths' explained energy allowed in one `BURST_S` stretch.
-pub(super) const MAX_BURST_SHARE: f64 = 0.8;
-/// Capacity of the per-sample ring over `BURST_S` (samples; caps very high rates).
+/// Bounded by the physics to (½, 1): a pulse's energy is spread over its
+/// length (≤ 10 % in 0.1 ms of a 1 ms pulse), each edge of a
+/// near-cancelling pair holds at most ½ of what the pair explains, a
+/// click's fit holds all of it in one stretch up to the noise. The value
+/// inside that interval is not derived.
+pub(super) const MAX_BURST_SHARE_EMPIRICAL: f64 = 0.8;
+/// Capacity of the per-sample ring over `BURST_S`, samples: `BURST_S·fs`
+/// up to 640 kHz (beyond, the stretch is capped at 64 samples).
 pub(super) const BURST_RING: usize = 64;
-/// Shortest echo delay of the two-path model, samples (grid and refinement).
-pub(super) const MIN_ECHO_DELAY_SAMPLES: f64 = 2.0;
+/// Shortest echo delay of the two-path model, samples (grid and
+/// refinement): two near-equal paths of opposite sign closer than this
+/// cancel into the pulse's derivative, short transients at its edges
+/// that can fit a click. The value (2 rather than 1 or 3) is not derived.
+pub(super) const MIN_ECHO_DELAY_SAMPLES_EMPIRICAL: f64 = 2.0;
+
+/// Samples of the unit pulse beyond the coarse output's span (never read:
+/// `Coarse::naive` at lag 0 reads `span` samples; the pad only keeps a
+/// lag rounding from reading past the pulse's end).
+pub(super) const UNIT_PAD_SAMPLES: usize = 8;
 
 /// Carrier phase of the unit pulse whose coarse output calibrates the
 /// coarse amplitude (any phase: the coarse power is phase-invariant).
@@ -74,20 +99,23 @@ pub(super) const FIT_COARSE_SHARE: f64 = 0.5;
 /// its longer path is weaker), and where they overlap the pair's sum is at
 /// most twice the direct path: a coarse peak that is ≥ 5× the direct path
 /// is something else (a click or burst the "direct path" only touches).
-/// Kept from the code before (`0.2·a_coarse`): 1/5 allows two near-equal
-/// paths adding in phase (2×) with a factor 2.5 for the coarse peak's noise
-/// and the matched filter's mismatch to the sum.
-pub(super) const DIRECT_SHARE: f64 = 0.2;
+/// The factor 2 is physical; the further 2.5 (for the coarse peak's noise
+/// and the matched filter's mismatch to the sum, giving 1/5) is not
+/// derived.
+pub(super) const DIRECT_SHARE_EMPIRICAL: f64 = 0.2;
 
 /// Residual margin, in units of σ², within which two-path grid pairs count
-/// as tied (a likelihood ratio of e^-4.5).
+/// as tied: a likelihood ratio of e^-4.5, the 3σ interval of one parameter
+/// (Δχ² = 9: two pairs differing only by noise exceed it with probability
+/// 0.27 %).
 pub(super) const GRID_TIE: f64 = 9.0;
 
 /// Least drop in residual, in units of σ², for which a two-path fit
 /// replaces an accepted single path whose residual is above the noise:
-/// the 1e-5 quantile of χ² with 4 degrees of freedom (the echo's complex
-/// amplitude and delay, and the direct start it moves), doubled for the
-/// hundreds of delay pairs the grid tries.
+/// twice the 1e-4 quantile of χ² with 4 degrees of freedom (23.5; the
+/// echo's complex amplitude and delay, and the direct start it moves).
+/// Under a lone pulse a pair's drop exceeds 48 σ² with probability
+/// 9.4e-10, ≈ 3e-7 over the few hundred delay pairs the grid tries.
 pub(super) const LR_MARGIN: f64 = 48.0;
 
 /// Share of the detection threshold a fit found by a search must explain
@@ -98,6 +126,84 @@ pub(super) const LR_MARGIN: f64 = 48.0;
 /// confirmation must explain the whole confirm threshold: the band's other
 /// lags are noise it competed with.
 pub(super) const SEARCH_EVIDENCE_SHARE: f64 = 0.5;
+
+/// Samples a region cut by the loaded region's edges must exceed to be
+/// fitted at all (an early exit: a region of a few samples holds no pulse
+/// to test). Not derived.
+pub(super) const MIN_REGION_SAMPLES_EMPIRICAL: usize = 4;
+
+/// Segments of a single path's pulse whose complex amplitudes the quarter
+/// test compares (χ²(2·QUARTERS) under a true pulse). A quarter of a 1 ms
+/// pulse is 0.25 ms: a 0.2–0.6 ms burst (issue 8's range) leaves at least
+/// one quarter empty, and one of 0.75 ms still one quarter.
+pub(super) const QUARTERS: usize = 4;
+
+/// Most samples one outlier refit leaves out (the mask's index buffer): a
+/// snapping-shrimp click of `BURST_S` is 4–10 samples at 40–96 kHz, 19 at
+/// 192 kHz; 64 covers three of them at the highest rate.
+pub(super) const MAX_OUTLIERS: usize = 64;
+
+/// Most of a fit region's samples the outlier refit may leave out (1 in
+/// `OUTLIER_REGION_DIVISOR`): beyond it the "outliers" are the pulse's
+/// own misfit, not impulses. Not derived.
+pub(super) const OUTLIER_REGION_DIVISOR_EMPIRICAL: usize = 4;
+
+/// Least samples (unmasked) over which the impulse mask's 75th percentile
+/// is taken: with fewer the percentile is one of the few largest samples
+/// (a pulse's peak). Not derived.
+pub(super) const MIN_PERCENTILE_SAMPLES_EMPIRICAL: usize = 8;
+
+/// Least SNR (linear, `A²/2σ²` per sample) of the direct path an earlier
+/// onset must carry: 6 dB, the lowest SNR the ranging goals cover (issue
+/// 8: "from 6 dB up"); the onset group's own threshold is a false-alarm
+/// probability (`onset_threshold_db`), this is the specification's floor,
+/// not a derivation.
+pub(super) const ONSET_MIN_SNR_EMPIRICAL: f64 = 4.0;
+
+/// Groups (carrier periods) before the accepted arrival at which the
+/// earlier-onset search stops: the arrival's own leading edge fills the
+/// group holding its start and, shifted by up to a period of start
+/// uncertainty, the one before.
+pub(super) const ONSET_STOP_GROUPS: f64 = 2.0;
+
+/// A two-path fit that replaces an accepted single path may put the
+/// direct start at most this many samples after the single path's (the
+/// echo explains the misfit behind it; a direct start moved later is the
+/// echo taken for the direct path). The value is not derived.
+pub(super) const TWO_PATH_MAX_LATER_EMPIRICAL: f64 = 1.0;
+
+/// Samples either side of an accepted single path over which the best
+/// single path on a two-path region is re-searched: the single path's
+/// refinement reach (`spans::SINGLE_REFINE_SAMPLES`) and one neighbouring
+/// sample interval.
+pub(super) const SINGLE_RESEARCH_SAMPLES: f64 = 3.0;
+
+/// Largest log-weight of a neighbouring interval in the rectangular
+/// tone's posterior mean: e^40 ≈ 2e17 stays finite and takes all the
+/// weight from the centre's (1) to within 1e-17, as the unclamped weight
+/// would.
+pub(super) const MAX_LOG_WEIGHT: f64 = 40.0;
+
+/// Power floor of a matched-filter lobe, as a share of its local maximum:
+/// the lobe of a candidate is followed while the power stays above it
+/// (−3 dB, the lobe's half-power points); a dip below it separates two
+/// arrivals. Not derived from a probability.
+pub(super) const LOBE_FLOOR_SHARE_EMPIRICAL: f32 = 0.5;
+
+/// Numerical floors (never decision thresholds): a Gram determinant below
+/// `SINGULAR_REL` × its squared trace is singular (f64 resolves 2.2e-16;
+/// 1e-12 leaves four orders for the sums' rounding) ...
+pub(super) const SINGULAR_REL: f64 = 1e-12;
+/// ... a noise power below `POWER_FLOOR` is taken as this (far below the
+/// quantisation noise of a 16-bit capture, (2^-15)²/12 ≈ 7.8e-11, so it
+/// binds only on digital silence) ...
+pub(super) const POWER_FLOOR: f64 = 1e-30;
+/// ... and an energy or tolerance denominator below `DENOM_FLOOR` is
+/// taken as this (a unit pulse's energy is ≥ 0.5 sample, a tolerance
+/// ≥ 0: the floor only keeps a zero from dividing).
+pub(super) const DENOM_FLOOR: f64 = 1e-9;
+/// The shape tolerance's floor in the guard allowance's ratio.
+pub(super) const TOL_FLOOR: f64 = 1e-6;
 
 /// Standard-normal quantile of the shape checks' false-rejection rate
 /// (1e-4 per check: a true pulse fails one of the three noise tests about
@@ -134,14 +240,14 @@ pub(super) fn guard_quiet(e: f64, n: f64, sigma2: f64, allowance: f64) -> bool {
 }
 
 /// Rule "a pulse is not a click": of the energy the fitted paths explain
-/// (`explained`), at most `MAX_BURST_SHARE` may sit in the densest
+/// (`explained`), at most `MAX_BURST_SHARE_EMPIRICAL` may sit in the densest
 /// `BURST_S` stretch (`densest`). A pulse's energy is spread over its
 /// length (over both edges when an echo cancels its middle: each edge
 /// holds at most the edge's share, ≤ ½ of what the pair explains), a
 /// broadband click's (snapping shrimp, ≤ 0.1 ms) sits in one stretch, and
 /// two near-cancelling paths can fit a click with their edges.
 pub(super) fn energy_spread_like_a_pulse(explained: f64, densest: f64) -> bool {
-    explained.is_finite() && explained > 0.0 && densest <= MAX_BURST_SHARE * explained
+    explained.is_finite() && explained > 0.0 && densest <= MAX_BURST_SHARE_EMPIRICAL * explained
 }
 
 /// Rule "one complex amplitude": `q[j]` holds the normal equations
@@ -160,11 +266,11 @@ pub(super) fn amplitude_constant_over_quarters(
         let det = g[0] * g[2] - g[1] * g[1];
         // A quarter without samples (masked) or with a singular basis
         // has no amplitude of its own to test.
-        if det > 1e-12 * (g[0] + g[2]).powi(2) && det > 0.0 {
+        if det > SINGULAR_REL * (g[0] + g[2]).powi(2) && det > 0.0 {
             gain += (g[2] * g[3] * g[3] - 2.0 * g[1] * g[3] * g[4] + g[0] * g[4] * g[4]) / det;
         }
     }
-    gain <= sigma2 * chi2_upper(8.0) + allowance
+    gain <= sigma2 * chi2_upper(2.0 * QUARTERS as f64) + allowance
 }
 
 /// Whether the two-path grid's best direct start `r1` lies inside the
@@ -179,4 +285,70 @@ pub(super) fn amplitude_constant_over_quarters(
 /// shape tolerance.
 pub(super) fn start_bracketed(r1: i64, lo1: i64) -> bool {
     r1 > lo1
+}
+
+/// Rule "the fit carries the coarse peak": the fitted paths' effective
+/// amplitude `eff` (their energy as one pulse's) is at least
+/// `FIT_COARSE_SHARE` of the amplitude the coarse detection implies. A
+/// click whose samples were masked, or a burst the model fits poorly,
+/// keeps less.
+pub(super) fn carries_coarse_peak(eff: f64, a_coarse: f64) -> bool {
+    eff >= FIT_COARSE_SHARE * a_coarse
+}
+
+/// Rule "the direct path carries its share": the direct path of a
+/// two-path fit is at least `DIRECT_SHARE_EMPIRICAL` of the coarse
+/// amplitude (see there).
+pub(super) fn direct_carries_share(direct: f64, a_coarse: f64) -> bool {
+    direct >= DIRECT_SHARE_EMPIRICAL * a_coarse
+}
+
+/// Rule "evidence": a fit of amplitude `amp` over a pulse of `len`
+/// samples explains the pulse energy `snr·len/2` (in units of the noise
+/// variance, those of the coarse power over its noise mean); it must reach
+/// `share` of the candidate threshold `ratio`.
+pub(super) fn explains_threshold(amp: f64, sigma2: f64, len: f64, share: f64, ratio: f64) -> bool {
+    let snr = amp * amp / (2.0 * sigma2);
+    snr * len / 2.0 >= share * ratio
+}
+
+/// Rule "an onset carries the group's energy": the direct path it fits is
+/// at least `ONSET_MIN_SNR_EMPIRICAL` above the noise per sample.
+pub(super) fn onset_strong(amp: f64, sigma2: f64) -> bool {
+    amp * amp / 2.0 >= ONSET_MIN_SNR_EMPIRICAL * sigma2
+}
+
+/// Rule "two paths beat one": on the same samples, the two-path residual
+/// `two_rss` (of `two_dof` degrees of freedom) is below the best single
+/// path's `one_rss` by `LR_MARGIN` σ², explains the samples down to the
+/// noise's 1e-4 quantile (a misfit neither model explains keeps the single
+/// path), and puts the direct start `tau` at most
+/// `TWO_PATH_MAX_LATER_EMPIRICAL` after the single path's `single_tau`.
+pub(super) fn two_paths_beat_one(
+    two_rss: f64,
+    two_dof: f64,
+    one_rss: f64,
+    tau: f64,
+    single_tau: f64,
+    sigma2: f64,
+) -> bool {
+    two_rss < one_rss - LR_MARGIN * sigma2
+        && two_rss <= sigma2 * chi2_upper(two_dof)
+        && tau <= single_tau + TWO_PATH_MAX_LATER_EMPIRICAL
+}
+
+/// Rule "not a late echo of the previous ping": the earliest arrival of a
+/// window starting at `start_s` is after the previous window's arrival,
+/// its pulse's support and `echo_guard_s` (reverberation of the previous
+/// ping; `DetectionConfig::echo_guard_s`).
+pub(super) fn earliest_arrival_s(
+    start_s: f64,
+    prev_arrival_s: Option<f64>,
+    support_s: f64,
+    echo_guard_s: f64,
+) -> f64 {
+    match prev_arrival_s {
+        Some(p) => start_s.max(p + support_s + echo_guard_s),
+        None => start_s,
+    }
 }

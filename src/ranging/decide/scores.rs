@@ -1,7 +1,7 @@
 //! Scores over the loaded region: the integer matched-filter peak and the
 //! leading-edge (onset) score the two-path grid is centred on.
 
-use super::rules::chi2_upper;
+use super::rules::{chi2_upper, SINGULAR_REL};
 use super::Decider;
 
 /// Energy of the projection of a signal `y` on the plane of two basis
@@ -9,7 +9,7 @@ use super::Decider;
 /// if the plane is degenerate; 0 without any).
 pub(super) fn projection(uu: f64, uv: f64, vv: f64, uy: f64, vy: f64) -> f64 {
     let det = uu * vv - uv * uv;
-    if det > 1e-12 * (uu + vv) * (uu + vv) && det > 0.0 {
+    if det > SINGULAR_REL * (uu + vv) * (uu + vv) && det > 0.0 {
         (vv * uy * uy - 2.0 * uv * uy * vy + uu * vy * vy) / det
     } else if uu + vv > 0.0 {
         (uy + vy).powi(2) / (uu + vv)

@@ -4,7 +4,7 @@
 //! region and masks its impulsive samples.
 
 use super::grid::GRID_SUMS;
-use super::rules::{IMPULSE_OVER_Q75, PATHS_PEAK_MAX};
+use super::rules::{IMPULSE_OVER_Q75, MIN_PERCENTILE_SAMPLES_EMPIRICAL, PATHS_PEAK_MAX};
 use super::View;
 use crate::ranging::fit::{trend, Region, TREND_TERMS};
 
@@ -119,9 +119,10 @@ impl DecideScratch {
                 self.absy.push(self.y[m].abs());
             }
         }
-        if self.absy.len() < 8 {
+        if self.absy.len() < MIN_PERCENTILE_SAMPLES_EMPIRICAL {
             return 0;
         }
+        // The 75th percentile (`IMPULSE_OVER_Q75`).
         let k = self.absy.len() * 3 / 4;
         let (_, q75, _) = self.absy.select_nth_unstable_by(k, |x, y| x.total_cmp(y));
         // (When an echo cancels most of the pulse the percentile is small:

@@ -19,6 +19,10 @@ pub(super) const LAG_REACH_EMPIRICAL: i64 = 2;
 /// its guards on either side.
 pub(super) const SINGLE_REFINE_SAMPLES: i64 = 2;
 
+/// ... and for envelopes other than the rectangle (±1: their residual is
+/// smooth in the start, the integer lag is within a sample of its minimum).
+pub(super) const SMOOTH_REFINE_SAMPLES: i64 = 1;
+
 /// Samples the two-path refinement may move each start from its grid
 /// point (±1: the grid is the integer lattice).
 pub(super) const TWO_PATH_REFINE_SAMPLES: i64 = 1;
@@ -182,6 +186,13 @@ impl Spans {
     /// latest.
     pub fn grid_starts(&self) -> i64 {
         2 * self.lead_len + self.max_delta + 1
+    }
+
+    /// Samples after a rejected candidate within which later local maxima
+    /// belong to the same lobe (half a pulse: the span `lobe_top` already
+    /// searched) and are skipped.
+    pub fn same_lobe(&self) -> i64 {
+        self.ds / 2
     }
 
     /// Coarse lags the lobe of a candidate is followed for (half a pulse,
