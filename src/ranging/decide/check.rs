@@ -17,9 +17,10 @@ impl Decider {
     /// * for one path, a constant complex amplitude over the four quarters
     ///   of the pulse (the drop in residual a per-quarter amplitude would
     ///   give is within noise), which rejects shorter bursts, other
-    ///   carriers and transients.
+    ///   carriers and transients;
+    /// * the explained energy spread like a pulse's, not a click's.
     ///
-    /// With clipped samples the waveform is distorted by construction: the
+    /// Returns the first rule the fit fails. With clipped samples the waveform is distorted by construction: the
     /// mismatch allowance grows (the arrival is flagged `Clipped`).
     pub(super) fn check(
         &self,
@@ -29,9 +30,9 @@ impl Decider {
         f: &LsFit,
         sigma2: f64,
         clipped: bool,
-    ) -> bool {
+    ) -> Result<(), Rule> {
         if !f.rss.is_finite() {
-            return false;
+            return Err(Rule::NotFinite);
         }
         let tol = if clipped {
             self.pulse.tol.max(CLIPPED_SHAPE_TOLERANCE)
@@ -39,7 +40,7 @@ impl Decider {
             self.pulse.tol
         };
         if !residual_within_noise(f.rss, f.dof, sigma2, tol * f.path_energy) {
-            return false;
+            return Err(Rule::Residual);
         }
 
         let first = taus.iter().copied().fold(f64::INFINITY, f64::min);
@@ -103,17 +104,22 @@ impl Decider {
         if !guard_quiet(lead_e, lead_n, sigma2, guard_allowance)
             || !guard_quiet(trail_e, trail_n, sigma2, guard_allowance)
         {
-            return false;
+            return Err(Rule::Guards);
         }
         if !energy_spread_like_a_pulse(explained, densest) {
-            return false;
+            return Err(Rule::ClickLike);
         }
-        taus.len() != 1
+        if taus.len() != 1
             || amplitude_constant_over_quarters(
                 &q,
                 sigma2,
                 QUARTER_SHARE_OF_TOLERANCE * tol * f.path_energy,
             )
+        {
+            Ok(())
+        } else {
+            Err(Rule::Quarters)
+        }
     }
 
     /// Path basis `(u, v)` at region index `m`, `x` samples after the path start.

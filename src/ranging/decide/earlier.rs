@@ -3,7 +3,7 @@
 //! energy before an accepted arrival (or inside a band the other channels
 //! point to) are verified by the same fits.
 
-use super::rules::{onset_strong, MAX_ONSET_TRIES, ONSET_STOP_GROUPS};
+use super::rules::{onset_strong, Rule, MAX_ONSET_TRIES, ONSET_STOP_GROUPS};
 use super::{Accepted, Decider, Mode, View};
 
 impl Decider {
@@ -94,6 +94,7 @@ impl Decider {
                     }
                     return Some(acc);
                 }
+                self.s.trace.reject(Rule::OnsetWeak);
             }
             // The grid may be moved earlier (`double_sliding`) down to the
             // start of the loaded region, a pulse before the group.

@@ -43,6 +43,7 @@ impl Decider {
         if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0, mode) {
             // (Clipping caps the coarse peak and the fitted energy alike.)
             if !(clipped_any || carries_coarse_peak(self.effective_amp(&acc.fit), a_coarse)) {
+                self.s.trace.reject(Rule::CoarsePeak);
                 return None;
             }
             // A direct path and an echo a few samples behind it (inverted,
@@ -106,16 +107,22 @@ impl Decider {
         a_coarse: f64,
         mode: Mode,
     ) -> Option<Accepted> {
+        // The fit must carry the candidate's coarse energy.
         let carries = |d: &Self, acc: &Accepted| {
-            carries_coarse_peak(d.effective_amp(&acc.fit), a_coarse)
-                && direct_carries_share(acc.fit.amp[0], a_coarse)
+            if !carries_coarse_peak(d.effective_amp(&acc.fit), a_coarse) {
+                Err(Rule::CoarsePeak)
+            } else if !direct_carries_share(acc.fit.amp[0], a_coarse) {
+                Err(Rule::DirectShare)
+            } else {
+                Ok(())
+            }
         };
         let t1 = self.onset_lag(base, lags.0, lags.1);
-        if let Some(acc) = self
-            .double(base, t1, sigma2, clipped, impulses, versus, mode)
-            .filter(|acc| carries(self, acc))
-        {
-            return Some(acc);
+        if let Some(acc) = self.double(base, t1, sigma2, clipped, impulses, versus, mode) {
+            match carries(self, &acc) {
+                Ok(()) => return Some(acc),
+                Err(rule) => self.s.trace.reject(rule),
+            }
         }
         let first = self.first_onset_lag(base, lags.0, lags.1, sigma2)?;
         if (first - t1).abs() <= self.pulse.lead_len {
@@ -123,7 +130,7 @@ impl Decider {
         }
         // The start lies in `[first, first + lead_len)`: centre the grid
         // (± `lead_len`) on that span.
-        self.double(
+        let acc = self.double(
             base,
             first + self.pulse.lead_len / 2,
             sigma2,
@@ -131,8 +138,14 @@ impl Decider {
             impulses,
             versus,
             mode,
-        )
-        .filter(|acc| carries(self, acc))
+        )?;
+        match carries(self, &acc) {
+            Ok(()) => Some(acc),
+            Err(rule) => {
+                self.s.trace.reject(rule);
+                None
+            }
+        }
     }
 
     pub(super) fn single(
@@ -148,6 +161,7 @@ impl Decider {
         let a = (sa - base).max(0) as usize;
         let b = ((sb - base).max(0) as usize).min(self.s.y.len());
         if b <= a + MIN_REGION_SAMPLES_EMPIRICAL {
+            self.s.trace.reject(Rule::ShortRegion);
             return None;
         }
         let rel = (ti - base) as f64;
@@ -173,8 +187,12 @@ impl Decider {
             )
         };
         // Impulsive samples far from the model: leave them out, refit once.
-        let mut passed = fit.rss.is_finite() && self.check(a, b, &[tau], &fit, sigma2, clipped);
-        if fit.rss.is_finite() && !passed {
+        let mut verdict = if fit.rss.is_finite() {
+            self.check(a, b, &[tau], &fit, sigma2, clipped)
+        } else {
+            Err(Rule::NotFinite)
+        };
+        if fit.rss.is_finite() && verdict.is_err() {
             let masked = self.mask_outliers(a, b, &[tau + a as f64], &fit, sigma2);
             if masked > 0 {
                 refit = true;
@@ -191,18 +209,28 @@ impl Decider {
                 );
                 tau = r.0;
                 fit = r.1;
-                passed = self.check(a, b, &[tau], &fit, sigma2, clipped);
+                verdict = self.check(a, b, &[tau], &fit, sigma2, clipped);
             }
         }
-        if passed && self.strong_enough(fit.amp[0], sigma2, mode) {
-            Some(Accepted {
+        let verdict = verdict.and_then(|()| {
+            if self.strong_enough(fit.amp[0], sigma2, mode) {
+                Ok(())
+            } else {
+                Err(Rule::Evidence)
+            }
+        });
+        match verdict {
+            Ok(()) => Some(Accepted {
                 tau: (base + a as i64) as f64 + tau,
                 fit,
                 clipped,
                 marginal: impulses || refit,
-            })
-        } else {
-            None
+                hypothesis: Hypothesis::OnePath,
+            }),
+            Err(rule) => {
+                self.s.trace.reject(rule);
+                None
+            }
         }
     }
 
@@ -278,7 +306,7 @@ impl Decider {
         let a = (ga - base).max(0) as usize;
         let b = ((gb - base).max(0) as usize).min(self.s.y.len());
         if b <= a + MIN_REGION_SAMPLES_EMPIRICAL {
-            return Err(TwoPathMiss::Rejected);
+            return Err(self.miss(Rule::ShortRegion));
         }
         let r0 = t1 - base - a as i64;
         // Every (direct start, echo delay) pair on the integer grid: a
@@ -288,11 +316,12 @@ impl Decider {
         let lo1 = (r0 - self.pulse.lead_len).max(0);
         let best = self.joint_grid(a, b, lo1, r0 + self.pulse.lead_len, sigma2);
         if !start_bracketed(best.0, lo1) {
+            self.s.trace.reject(Rule::StartEarlier);
             return Err(TwoPathMiss::StartEarlier);
         }
         let best = (best.0 as f64, best.1 as f64, best.2);
         if !best.2.is_finite() {
-            return Err(TwoPathMiss::Rejected);
+            return Err(self.miss(Rule::NotFinite));
         }
         let (r1, r2) = (best.0, best.1);
         // Refine and check on the region the two paths actually cover, so
@@ -365,24 +394,33 @@ impl Decider {
             // a misfit neither model explains (a burst a sample longer
             // than the pulse, a distorted pulse) keeps the single path.
             if !two_paths_beat_one(fit.rss, fit.dof, one.rss, tau, rel, sigma2) {
-                return Err(TwoPathMiss::Rejected);
+                return Err(self.miss(Rule::TwoPathNotBetter));
             }
         }
-        if direct * direct / (2.0 * sigma2) >= self.p.two_path_min_snr
-            && self.check(a, b, &[tau, r2], &fit, sigma2, clipped)
-            && self.strong_enough(fit.amp[0].min(eff), sigma2, mode)
-        {
-            let (tau, fit) = self.rect_posterior_mean(a, b, tau, r2, fit, sigma2);
-            Ok(Accepted {
-                tau: (base + a as i64) as f64 + tau,
-                fit,
-                clipped,
-                marginal: true,
-            })
-        } else {
-            let _ = impulses;
-            Err(TwoPathMiss::Rejected)
+        let _ = impulses;
+        if !(direct * direct / (2.0 * sigma2) >= self.p.two_path_min_snr) {
+            return Err(self.miss(Rule::TwoPathSnr));
         }
+        if let Err(rule) = self.check(a, b, &[tau, r2], &fit, sigma2, clipped) {
+            return Err(self.miss(rule));
+        }
+        if !self.strong_enough(fit.amp[0].min(eff), sigma2, mode) {
+            return Err(self.miss(Rule::Evidence));
+        }
+        let (tau, fit) = self.rect_posterior_mean(a, b, tau, r2, fit, sigma2);
+        Ok(Accepted {
+            tau: (base + a as i64) as f64 + tau,
+            fit,
+            clipped,
+            marginal: true,
+            hypothesis: Hypothesis::DirectAndEcho,
+        })
+    }
+
+    /// Counts a two-path rejection by `rule` ([`TwoPathMiss::Rejected`]).
+    fn miss(&mut self, rule: Rule) -> TwoPathMiss {
+        self.s.trace.reject(rule);
+        TwoPathMiss::Rejected
     }
 
     /// A rectangular tone's residual is flat in the direct start between

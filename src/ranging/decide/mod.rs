@@ -250,6 +250,8 @@ struct Accepted {
     fit: LsFit,
     clipped: bool,
     marginal: bool,
+    /// The hypothesis it was fitted under.
+    hypothesis: Hypothesis,
 }
 
 impl Decider {
@@ -336,9 +338,17 @@ impl Decider {
                 trend_tab: Vec::with_capacity(region_cap),
                 trend_len: 0,
                 clipped: 0,
+                trace: Trace::default(),
                 grid_sums: Vec::with_capacity(buffers.grid_cap as usize),
             },
         }
+    }
+
+    /// What the last decision did (its candidates, the rules that rejected
+    /// fits, the hypothesis that decided).
+    #[cfg(test)]
+    pub fn trace(&self) -> &Trace {
+        &self.s.trace
     }
 
     /// Samples of the unit pulse that calibrates the coarse amplitude
@@ -499,6 +509,7 @@ impl Decider {
         restrict: Option<(f64, f64)>,
         mode: Mode,
     ) -> Option<ChannelArrival> {
+        self.s.trace = Trace::default();
         let mut found = self.decide_inner(v, w, prev_arrival_s, restrict, mode);
         if mode.pointed() {
             if let Some(a) = found.as_mut() {
@@ -528,9 +539,11 @@ impl Decider {
         // 2. Candidates, in time order.
         let mut scan = self.scan(v, &call);
         while let Some(c) = self.next_candidate(v, &call, &mut scan) {
+            self.s.trace.candidates += 1;
             let sigma2 = self.raw_noise_once(v, &mut call);
             if !sigma2.is_finite() {
                 // Every noise segment clipped: no trustworthy shape check.
+                self.s.trace.reject(Rule::NoiseClipped);
                 return None;
             }
             // 3. Hypotheses and their scores: the candidate's fits.
@@ -552,11 +565,14 @@ impl Decider {
                     if let Some(e) = onset {
                         let es = e.tau / fs;
                         if es >= call.earliest_s && es < arrival_s {
+                            self.s.trace.decided_by = Some(Hypothesis::EarlierOnset);
                             return Some(self.report(e, es, w, sigma2));
                         }
                     }
+                    self.s.trace.decided_by = Some(acc.hypothesis);
                     return Some(self.report(acc, arrival_s, w, sigma2));
                 }
+                self.s.trace.reject(Rule::OutsideWindow);
             }
             scan.rejected(c.cq, self.spans().same_lobe());
         }
@@ -572,6 +588,7 @@ impl Decider {
                 if let Some(e) = self.earlier_onset(v, tau, from, sigma2, None) {
                     let es = e.tau / fs;
                     if call.admits(es) {
+                        self.s.trace.decided_by = Some(Hypothesis::BandOnset);
                         return Some(self.report(e, es, w, sigma2));
                     }
                 }
@@ -656,3 +673,6 @@ impl Decider {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod chain_tests;

@@ -352,3 +352,83 @@ pub(super) fn earliest_arrival_s(
         None => start_s,
     }
 }
+
+/// The rules a candidate can fail, as [`Trace`] counts them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Rule {
+    /// The fit did not solve (singular, or a non-finite residual).
+    NotFinite,
+    /// The region, cut to the loaded samples, is too short to fit
+    /// (`MIN_REGION_SAMPLES_EMPIRICAL`).
+    ShortRegion,
+    /// "Explained down to the noise" (`residual_within_noise`).
+    Residual,
+    /// "Silent guards" (`guard_quiet`).
+    Guards,
+    /// "A pulse is not a click" (`energy_spread_like_a_pulse`).
+    ClickLike,
+    /// "One complex amplitude" (`amplitude_constant_over_quarters`).
+    Quarters,
+    /// "Evidence" (`explains_threshold` at the mode's share).
+    Evidence,
+    /// "The fit carries the coarse peak" (`carries_coarse_peak`).
+    CoarsePeak,
+    /// "The direct path carries its share" (`direct_carries_share`).
+    DirectShare,
+    /// Two-path fit below `two_path_min_snr_db`.
+    TwoPathSnr,
+    /// "Two paths beat one" (`two_paths_beat_one`).
+    TwoPathNotBetter,
+    /// The two-path grid's start is not bracketed (`start_bracketed`).
+    StartEarlier,
+    /// An earlier onset's fit too weak (`onset_strong`).
+    OnsetWeak,
+    /// An accepted fit outside `[earliest_s, end_s)` (`Call::admits`).
+    OutsideWindow,
+    /// Every noise segment clipped: no trustworthy shape check.
+    NoiseClipped,
+}
+
+impl Rule {
+    /// Number of rules.
+    pub const COUNT: usize = Rule::NoiseClipped as usize + 1;
+}
+
+/// The hypothesis that decided an arrival.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Hypothesis {
+    /// One path (the pulse alone).
+    OnePath,
+    /// A direct path and one overlapping echo.
+    DirectAndEcho,
+    /// An onset of carrier energy before the accepted candidate (a direct
+    /// path its echo nearly cancels).
+    EarlierOnset,
+    /// An onset of carrier energy inside a band the other channels point to.
+    BandOnset,
+}
+
+/// What one decision did (reset at every call; counters only, so the
+/// decision never depends on it): the candidates it tried, how often each
+/// rule rejected a fit, and the hypothesis that decided the arrival.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Trace {
+    pub candidates: u32,
+    pub rejected: [u32; Rule::COUNT],
+    pub decided_by: Option<Hypothesis>,
+}
+
+impl Trace {
+    /// Counts a rejection by `rule`.
+    #[inline]
+    pub fn reject(&mut self, rule: Rule) {
+        let n = &mut self.rejected[rule as usize];
+        *n = n.saturating_add(1);
+    }
+
+    /// How often `rule` rejected a fit.
+    #[cfg(test)]
+    pub fn count(&self, rule: Rule) -> u32 {
+        self.rejected[rule as usize]
+    }
+}

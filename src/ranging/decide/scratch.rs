@@ -4,6 +4,7 @@
 //! region and masks its impulsive samples.
 
 use super::grid::GRID_SUMS;
+use super::rules::Trace;
 use super::rules::{IMPULSE_OVER_Q75, MIN_PERCENTILE_SAMPLES_EMPIRICAL, PATHS_PEAK_MAX};
 use super::View;
 use crate::ranging::fit::{trend, Region, TREND_TERMS};
@@ -33,6 +34,8 @@ pub(crate) struct DecideScratch {
     pub(super) trend_len: usize,
     /// Clipped samples in the loaded region.
     pub(super) clipped: usize,
+    /// What the current decision did (`Decider::trace`).
+    pub(super) trace: Trace,
     /// Per-start sums of the two-path grid (see `Decider::joint_grid`).
     pub(super) grid_sums: Vec<[f64; GRID_SUMS]>,
 }
