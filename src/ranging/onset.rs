@@ -83,7 +83,7 @@ impl CarrierGroups {
     /// when the group holds whole carrier periods, as at 40 kHz; within a
     /// few % at 48 and 96 kHz, whose groups hold 1.04 periods; a rough
     /// figure at rates where `fs/f0` is far from whole, e.g. 25 kHz). Used
-    /// only as the impulse-masking floor (`Decider::mask_impulses`).
+    /// only as the impulse-masking floor (`DecideScratch::mask_impulses`).
     pub fn amplitude(&self, e: f64) -> f64 {
         (2.0 * e / self.len as f64).max(0.0).sqrt()
     }

@@ -398,7 +398,7 @@ impl Decider {
             }
         }
         let _ = impulses;
-        if !(direct * direct / (2.0 * sigma2) >= self.p.two_path_min_snr) {
+        if !two_path_strong_enough(direct, sigma2, self.p.two_path_min_snr) {
             return Err(self.miss(Rule::TwoPathSnr));
         }
         if let Err(rule) = self.check(a, b, &[tau, r2], &fit, sigma2, clipped) {

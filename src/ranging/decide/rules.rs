@@ -312,6 +312,14 @@ pub(super) fn explains_threshold(amp: f64, sigma2: f64, len: f64, share: f64, ra
     snr * len / 2.0 >= share * ratio
 }
 
+/// Rule "strong enough for two paths": the direct path's SNR
+/// (`A²/2σ²`) reaches `min_snr` (`two_path_min_snr_db`): below it a short
+/// burst (a direct path and a near-cancelling "echo" one burst-length
+/// later) fits about as well as a true overlap.
+pub(super) fn two_path_strong_enough(direct: f64, sigma2: f64, min_snr: f64) -> bool {
+    direct * direct / (2.0 * sigma2) >= min_snr
+}
+
 /// Rule "an onset carries the group's energy": the direct path it fits is
 /// at least `ONSET_MIN_SNR_EMPIRICAL` above the noise per sample.
 pub(super) fn onset_strong(amp: f64, sigma2: f64) -> bool {
