@@ -37,6 +37,14 @@ impl Decider {
         let dmin = MIN_ECHO_DELAY_SAMPLES_EMPIRICAL as i64;
         let lo1 = lo1.max(0);
         let hi_r = hi1 + self.pulse.max_delta;
+        // `Spans::fits` proves the starts fit the sums' capacity (a debug
+        // build fails here instead of giving up on the grid).
+        debug_assert!(
+            hi1 < lo1 || (hi_r - lo1 + 1) as usize <= self.s.grid_sums.capacity(),
+            "grid of {} starts, capacity {}",
+            hi_r - lo1 + 1,
+            self.s.grid_sums.capacity()
+        );
         if len < MAX_BASIS + 1
             || hi1 < lo1
             || (hi_r - lo1 + 1) as usize > self.s.grid_sums.capacity()

@@ -145,6 +145,13 @@ impl DecideScratch {
     /// Tabulates the nuisance basis for regions of `len` samples (no
     /// allocation: `len` ≤ the region scratch's capacity).
     pub(super) fn prepare_trend(&mut self, len: usize) {
+        // `Spans::fits`: no region exceeds the scratch (a debug build
+        // fails here instead of fitting without the table).
+        debug_assert!(
+            len <= self.trend_tab.capacity(),
+            "region of {len} samples, nuisance table {}",
+            self.trend_tab.capacity()
+        );
         if self.trend_len == len || len > self.trend_tab.capacity() {
             return;
         }
