@@ -12,7 +12,7 @@
 use super::coarse::Coarse;
 use super::combine::Combiner;
 use super::config::RangingConfig;
-use super::decide::{Decider, View, Window};
+use super::decide::{Decider, StreamMargins, View, Window};
 use super::error::RangingError;
 use super::front_end::FrontEnd;
 use super::joint::{decide_ping, Memory};
@@ -193,7 +193,7 @@ impl RangingCore {
             None => config,
         };
         let mut decider = Decider::new(&sizing, &coarse);
-        let mut unit = Vec::with_capacity(coarse.span() + 8);
+        let mut unit = Vec::with_capacity(Decider::unit_len(&coarse));
         let learning_tolerance = shape.as_ref().map_or(0.0, |e| e.learning_tolerance());
         if shape.is_some() {
             decider.set_waveform(&learning(&config, learning_tolerance), &coarse, &mut unit);
@@ -211,13 +211,33 @@ impl RangingCore {
         // The front end's delay: windows complete that many frames later,
         // so the raw and coarse buffers hold that much more.
         let delay = front.delay() as i64;
-        let wspan = (config.window_len_s * config.sample_rate_hz).ceil() as i64 + 2;
-        let pad = (decider.pre_raw + delay + span + 8 + 3) / 4 * 4;
-        let cap_raw =
-            (wspan + decider.pre_raw + decider.post_raw + span + step + BLOCK as i64 + 64 + delay)
-                as usize;
-        let cap_coarse =
-            ((wspan + decider.post_raw + pad + span + BLOCK as i64 + delay) / step + 32) as usize;
+        // The stream's margins, a named sum of the decision's spans
+        // (`decide::StreamMargins`), checked against what they must hold.
+        let window_samples = (config.window_len_s * config.sample_rate_hz).ceil() as i64;
+        let margins = StreamMargins::new(
+            &decider.buffers(),
+            window_samples,
+            span,
+            step,
+            BLOCK as i64,
+            delay,
+        );
+        debug_assert_eq!(
+            margins.fits(
+                &decider.buffers(),
+                window_samples,
+                span,
+                step,
+                BLOCK as i64,
+                delay
+            ),
+            Ok(())
+        );
+        let (pad, cap_raw, cap_coarse) = (
+            margins.pad,
+            margins.cap_raw as usize,
+            margins.cap_coarse as usize,
+        );
         // Built one by one: `Vec::clone` would not keep the capacity.
         let chan = || Channel {
             raw: Vec::with_capacity(cap_raw.max(pad as usize)),
@@ -428,13 +448,13 @@ impl RangingCore {
     ) {
         let mut done = 0;
         loop {
-            while self.stored() >= self.window.n1 + self.decider.post_raw {
+            while self.stored() >= self.window.n1 + self.decider.post_raw() {
                 self.finish_window(sink);
             }
             if done == total {
                 break;
             }
-            let until = (self.window.n1 + self.decider.post_raw - self.stored()).max(1) as usize;
+            let until = (self.window.n1 + self.decider.post_raw() - self.stored()).max(1) as usize;
             let take = (total - done).min(until).min(BLOCK);
             for ch in 0..CHANNELS {
                 self.make_room(ch, take);
@@ -457,7 +477,7 @@ impl RangingCore {
         let chan = &mut self.chans[ch];
         let c_next = chan.coarse_base + chan.coarse.len() as i64;
         if chan.raw.len() + incoming > self.cap_raw {
-            let keep = (self.window.n0 - self.decider.pre_raw - delay).min(c_next * step);
+            let keep = (self.window.n0 - self.decider.pre_raw() - delay).min(c_next * step);
             let drop = (keep - chan.raw_base).clamp(0, chan.raw.len() as i64) as usize;
             chan.raw.copy_within(drop.., 0);
             chan.raw.truncate(chan.raw.len() - drop);
@@ -508,7 +528,7 @@ impl RangingCore {
         // below the pulse's band (`FrontEnd::noise_below_band`), else the
         // raw ones, with the coarse outputs of the samples it reads.
         let mut filtered = [false; CHANNELS];
-        let (a, b) = (w.n0 - self.decider.pre_raw, w.n1 + self.decider.post_raw);
+        let (a, b) = (w.n0 - self.decider.pre_raw(), w.n1 + self.decider.post_raw());
         for (ch, f) in filtered.iter_mut().enumerate() {
             let c = &mut self.chans[ch];
             *f = self

@@ -51,7 +51,7 @@ pub fn process(
     );
     let delay = front.delay() as i64;
     // (The front end's test and region read `delay` samples before them.)
-    let pad = (decider.pre_raw + delay).max(0) as usize;
+    let pad = (decider.pre_raw() + delay).max(0) as usize;
     let pad_with = |c: &[f32]| -> Vec<f32> {
         core::iter::repeat(0.0)
             .take(pad)
@@ -76,7 +76,7 @@ pub fn process(
     let mut k = first_ping(config);
     loop {
         let w = window_for(config, k);
-        if w.n1 + decider.post_raw + delay > n as i64 {
+        if w.n1 + decider.post_raw() + delay > n as i64 {
             break;
         }
         let (qa, qb) = decider.lag_range(&w);
@@ -87,7 +87,7 @@ pub fn process(
         // A filtered window's coarse outputs are those of the front end's
         // samples over the window's region, every lag whose samples it
         // holds (0 outside, as the streaming core's view reads them).
-        let (ra, rb) = (w.n0 - decider.pre_raw, w.n1 + decider.post_raw);
+        let (ra, rb) = (w.n0 - decider.pre_raw(), w.n1 + decider.post_raw());
         let (qlo, qhi) = (
             ra.div_euclid(step) + (ra.rem_euclid(step) != 0) as i64,
             (rb - coarse.span() as i64).div_euclid(step),

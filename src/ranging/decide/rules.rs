@@ -1,0 +1,442 @@
+//! The decision's rules and every constant behind them, each with its
+//! derivation: a false-alarm (or false-rejection) probability, a physical
+//! bound, or, where no derivation exists, a name ending in `_EMPIRICAL`
+//! and a comment saying what it does (`docs/ranging.md`, "Decision
+//! chain", lists them all).
+
+/// Coarse outputs sampled for the noise median, at most. In noise the
+/// coarse power is exponential with mean μ; the median of n samples has a
+/// relative standard deviation of 1/(√n·ln 2): 9 % (0.4 dB on the
+/// threshold) at n = 256, while the pulse, echoes and clicks occupy a few
+/// percent of the window and move the median by about as much.
+pub(super) const NOISE_SUBSAMPLE: usize = 256;
+/// Capacity of the median's buffer beyond `NOISE_SUBSAMPLE` (the stride
+/// keeps the count ≤ `NOISE_SUBSAMPLE`; never used, kept so the capacity
+/// test in `coarse_noise` never binds).
+pub(super) const NOISE_SUBSAMPLE_SLACK: usize = 8;
+/// Segments used for the raw-sample noise variance: their median ignores
+/// up to 4 segments holding a pulse, an echo or a click.
+pub(super) const NOISE_SEGMENTS: usize = 10;
+/// Length of each segment, samples: 64 − 8 nuisance terms leave 56
+/// degrees of freedom, a relative standard deviation of √(2/56) = 19 % per
+/// segment, ≈ 7 % for the median of 10.
+pub(super) const SEGMENT_LEN: usize = 64;
+/// Longest impulsive transient (a snapping-shrimp click), s: a fit whose
+/// explained energy sits mostly in this span is rejected.
+pub(super) const BURST_S: f64 = 1e-4;
+/// Most of the paths' explained energy allowed in one `BURST_S` stretch.
+/// Bounded by the physics to (½, 1): a pulse's energy is spread over its
+/// length (≤ 10 % in 0.1 ms of a 1 ms pulse), each edge of a
+/// near-cancelling pair holds at most ½ of what the pair explains, a
+/// click's fit holds all of it in one stretch up to the noise. The value
+/// inside that interval is not derived.
+pub(super) const MAX_BURST_SHARE_EMPIRICAL: f64 = 0.8;
+/// Capacity of the per-sample ring over `BURST_S`, samples: `BURST_S·fs`
+/// up to 640 kHz (beyond, the stretch is capped at 64 samples).
+pub(super) const BURST_RING: usize = 64;
+/// Shortest echo delay of the two-path model, samples (grid and
+/// refinement): two near-equal paths of opposite sign closer than this
+/// cancel into the pulse's derivative, short transients at its edges
+/// that can fit a click. The value (2 rather than 1 or 3) is not derived.
+pub(super) const MIN_ECHO_DELAY_SAMPLES_EMPIRICAL: f64 = 2.0;
+
+/// Samples of the unit pulse beyond the coarse output's span (never read:
+/// `Coarse::naive` at lag 0 reads `span` samples; the pad only keeps a
+/// lag rounding from reading past the pulse's end).
+pub(super) const UNIT_PAD_SAMPLES: usize = 8;
+
+/// Carrier phase of the unit pulse whose coarse output calibrates the
+/// coarse amplitude (any phase: the coarse power is phase-invariant).
+pub(super) const UNIT_PHASE_RAD: f64 = 0.3;
+
+/// A sample more than this many times the 75th percentile of |y| over the
+/// candidate is an impulse: over a region the pulse fills, that percentile
+/// of a tone is A·sin(3π/8) ≈ 0.92·A; no sample of one path exceeds A, of
+/// two adding 2A ≈ 2.2× the percentile, so 4× leaves room for a region the
+/// pulse fills only in part.
+pub(super) const IMPULSE_OVER_Q75: f64 = 4.0;
+
+/// ... and more than this many times the amplitude the detection implies:
+/// two paths adding in phase reach 2× it; the factor 1.5 more covers the
+/// coarse amplitude's own error at the detection threshold (13 dB: the
+/// noise moves the coarse amplitude by about 1/√(2·20) ≈ 16 % rms, so 1.5×
+/// is > 6σ of it).
+pub(super) const PATHS_PEAK_MAX: f64 = 3.0;
+
+/// Shape tolerance (share of the fitted energy) when the fit region holds
+/// clipped samples: a tone saturated at 1/r of its peak leaves, after the
+/// best linear fit of the tone, a residual of 2.4 / 5.4 / 9.8 / 12.6 % of
+/// the fitted energy at r = 1.5 / 2 / 3 / 4 (the issue's range goes to
+/// 4× full scale); 0.3 is more than twice the 4× figure, for the edges and
+/// the nuisance terms the clipped part also leaks into.
+pub(super) const CLIPPED_SHAPE_TOLERANCE: f64 = 0.3;
+
+/// The guards may hold this share of the shape tolerance's energy beyond
+/// their noise quantile (1 % at the default 5 %: 0.05 % of the pulse
+/// energy, the ramp-shape mismatch a guard sample next to the pulse sees).
+pub(super) const GUARD_SHARE_OF_TOLERANCE: f64 = 0.01;
+
+/// The quarter test's allowance beyond its χ²(8) quantile: half the shape
+/// tolerance (per-quarter amplitudes can take up at most the whole
+/// mismatch, which the total residual test already bounds by `tol`).
+pub(super) const QUARTER_SHARE_OF_TOLERANCE: f64 = 0.5;
+
+/// Most onsets of carrier energy verified by fits per earlier-onset search
+/// (each costs a single-path and up to two two-path fits; a direct path
+/// nearly cancelled by its echo gives one or two, clicks the rest).
+pub(super) const MAX_ONSET_TRIES: usize = 4;
+
+/// Least share of the coarse detection's amplitude the fitted paths carry
+/// (effective amplitude): at the 13 dB threshold the coarse amplitude's
+/// noise is ≈ 16 % rms, so a fit explaining the candidate's pulse keeps
+/// far more than half; a click whose samples were masked, or a burst the
+/// model fits poorly, keeps less.
+pub(super) const FIT_COARSE_SHARE: f64 = 0.5;
+
+/// Least share of the coarse detection's amplitude the direct path of an
+/// accepted two-path fit carries. An echo of a near-cancelling pair carries
+/// at most the direct path's amplitude (|reflection coefficient| ≤ 1, and
+/// its longer path is weaker), and where they overlap the pair's sum is at
+/// most twice the direct path: a coarse peak that is ≥ 5× the direct path
+/// is something else (a click or burst the "direct path" only touches).
+/// The factor 2 is physical; the further 2.5 (for the coarse peak's noise
+/// and the matched filter's mismatch to the sum, giving 1/5) is not
+/// derived.
+pub(super) const DIRECT_SHARE_EMPIRICAL: f64 = 0.2;
+
+/// Residual margin, in units of σ², within which two-path grid pairs count
+/// as tied: a likelihood ratio of e^-4.5, the 3σ interval of one parameter
+/// (Δχ² = 9: two pairs differing only by noise exceed it with probability
+/// 0.27 %).
+pub(super) const GRID_TIE: f64 = 9.0;
+
+/// Least drop in residual, in units of σ², for which a two-path fit
+/// replaces an accepted single path whose residual is above the noise:
+/// twice the 1e-4 quantile of χ² with 4 degrees of freedom (23.5; the
+/// echo's complex amplitude and delay, and the direct start it moves).
+/// Under a lone pulse a pair's drop exceeds 48 σ² with probability
+/// 9.4e-10, ≈ 3e-7 over the few hundred delay pairs the grid tries.
+pub(super) const LR_MARGIN: f64 = 48.0;
+
+/// Share of the detection threshold a fit found by a search must explain
+/// on its own: the coarse peak that raised the candidate carried the
+/// threshold, and a pulse whose fit explains half of it (−3 dB) still
+/// stands out of the window's noise (a noise peak that crossed the
+/// threshold is left with about the noise's own χ²(2) energy). A
+/// confirmation must explain the whole confirm threshold: the band's other
+/// lags are noise it competed with.
+pub(super) const SEARCH_EVIDENCE_SHARE: f64 = 0.5;
+
+/// Samples a region cut by the loaded region's edges must exceed to be
+/// fitted at all (an early exit: a region of a few samples holds no pulse
+/// to test). Not derived.
+pub(super) const MIN_REGION_SAMPLES_EMPIRICAL: usize = 4;
+
+/// Segments of a single path's pulse whose complex amplitudes the quarter
+/// test compares (χ²(2·QUARTERS) under a true pulse). A quarter of a 1 ms
+/// pulse is 0.25 ms: a 0.2–0.6 ms burst (issue 8's range) leaves at least
+/// one quarter empty, and one of 0.75 ms still one quarter.
+pub(super) const QUARTERS: usize = 4;
+
+/// Most samples one outlier refit leaves out (the mask's index buffer): a
+/// snapping-shrimp click of `BURST_S` is 4–10 samples at 40–96 kHz, 19 at
+/// 192 kHz; 64 covers three of them at the highest rate.
+pub(super) const MAX_OUTLIERS: usize = 64;
+
+/// Most of a fit region's samples the outlier refit may leave out (1 in
+/// `OUTLIER_REGION_DIVISOR`): beyond it the "outliers" are the pulse's
+/// own misfit, not impulses. Not derived.
+pub(super) const OUTLIER_REGION_DIVISOR_EMPIRICAL: usize = 4;
+
+/// Least samples (unmasked) over which the impulse mask's 75th percentile
+/// is taken: with fewer the percentile is one of the few largest samples
+/// (a pulse's peak). Not derived.
+pub(super) const MIN_PERCENTILE_SAMPLES_EMPIRICAL: usize = 8;
+
+/// Least SNR (linear, `A²/2σ²` per sample) of the direct path an earlier
+/// onset must carry: 6 dB, the lowest SNR the ranging goals cover (issue
+/// 8: "from 6 dB up"); the onset group's own threshold is a false-alarm
+/// probability (`onset_threshold_db`), this is the specification's floor,
+/// not a derivation.
+pub(super) const ONSET_MIN_SNR_EMPIRICAL: f64 = 4.0;
+
+/// Groups (carrier periods) before the accepted arrival at which the
+/// earlier-onset search stops: the arrival's own leading edge fills the
+/// group holding its start and, shifted by up to a period of start
+/// uncertainty, the one before.
+pub(super) const ONSET_STOP_GROUPS: f64 = 2.0;
+
+/// A two-path fit that replaces an accepted single path may put the
+/// direct start at most this many samples after the single path's (the
+/// echo explains the misfit behind it; a direct start moved later is the
+/// echo taken for the direct path). The value is not derived.
+pub(super) const TWO_PATH_MAX_LATER_EMPIRICAL: f64 = 1.0;
+
+/// Samples either side of an accepted single path over which the best
+/// single path on a two-path region is re-searched: the single path's
+/// refinement reach (`spans::SINGLE_REFINE_SAMPLES`) and one neighbouring
+/// sample interval.
+pub(super) const SINGLE_RESEARCH_SAMPLES: f64 = 3.0;
+
+/// Largest log-weight of a neighbouring interval in the rectangular
+/// tone's posterior mean: e^40 ≈ 2e17 stays finite and takes all the
+/// weight from the centre's (1) to within 1e-17, as the unclamped weight
+/// would.
+pub(super) const MAX_LOG_WEIGHT: f64 = 40.0;
+
+/// Power floor of a matched-filter lobe, as a share of its local maximum:
+/// the lobe of a candidate is followed while the power stays above it
+/// (−3 dB, the lobe's half-power points); a dip below it separates two
+/// arrivals. Not derived from a probability.
+pub(super) const LOBE_FLOOR_SHARE_EMPIRICAL: f32 = 0.5;
+
+/// Numerical floors (never decision thresholds): a Gram determinant below
+/// `SINGULAR_REL` × its squared trace is singular (f64 resolves 2.2e-16;
+/// 1e-12 leaves four orders for the sums' rounding) ...
+pub(super) const SINGULAR_REL: f64 = 1e-12;
+/// ... a noise power below `POWER_FLOOR` is taken as this (far below the
+/// quantisation noise of a 16-bit capture, (2^-15)²/12 ≈ 7.8e-11, so it
+/// binds only on digital silence) ...
+pub(super) const POWER_FLOOR: f64 = 1e-30;
+/// ... and an energy or tolerance denominator below `DENOM_FLOOR` is
+/// taken as this (a unit pulse's energy is ≥ 0.5 sample, a tolerance
+/// ≥ 0: the floor only keeps a zero from dividing).
+pub(super) const DENOM_FLOOR: f64 = 1e-9;
+/// The shape tolerance's floor in the guard allowance's ratio.
+pub(super) const TOL_FLOOR: f64 = 1e-6;
+
+/// Standard-normal quantile of the shape checks' false-rejection rate
+/// (1e-4 per check: a true pulse fails one of the three noise tests about
+/// once in 3 000 fits).
+pub(super) const SHAPE_Z: f64 = 3.719;
+
+/// Upper `SHAPE_Z` quantile of a χ² with `n` degrees of freedom
+/// (Wilson–Hilferty; within 1.5 % for n ≥ 3). A residual of `n` noise
+/// samples exceeds `σ²·chi2_upper(n)` with probability 1e-4. (A normal
+/// approximation, `n + 4·√(2n)`, rejected 0.2 % of true pulses in the
+/// 10-sample guards.)
+pub(super) fn chi2_upper(n: f64) -> f64 {
+    let n = n.max(1.0);
+    let h = 2.0 / (9.0 * n);
+    n * (1.0 - h + SHAPE_Z * h.sqrt()).powi(3)
+}
+
+/// Rule "explained down to the noise": the residual `rss` of a fit with
+/// `dof` degrees of freedom is within the noise's χ²(dof) 1e-4 quantile
+/// (σ²·`chi2_upper`) plus `allowance` (the shape tolerance × the fitted
+/// energy: the template's mismatch to a real pulse). A 0.2–0.6 ms burst
+/// leaves ≥ 40 % of its energy unexplained, a click almost all of it.
+pub(super) fn residual_within_noise(rss: f64, dof: f64, sigma2: f64, allowance: f64) -> bool {
+    rss <= sigma2 * chi2_upper(dof) + allowance
+}
+
+/// Rule "silent guards": the residual energy `e` over the `n` guard
+/// samples before the first path (or after the last) is within their
+/// noise's χ²(n) 1e-4 quantile plus `allowance`. A burst longer than the
+/// modelled paths (2–10 ms interferers) leaves its energy there. No guard
+/// samples: nothing to test.
+pub(super) fn guard_quiet(e: f64, n: f64, sigma2: f64, allowance: f64) -> bool {
+    n < 1.0 || e <= sigma2 * chi2_upper(n) + allowance
+}
+
+/// Rule "a pulse is not a click": of the energy the fitted paths explain
+/// (`explained`), at most `MAX_BURST_SHARE_EMPIRICAL` may sit in the densest
+/// `BURST_S` stretch (`densest`). A pulse's energy is spread over its
+/// length (over both edges when an echo cancels its middle: each edge
+/// holds at most the edge's share, ≤ ½ of what the pair explains), a
+/// broadband click's (snapping shrimp, ≤ 0.1 ms) sits in one stretch, and
+/// two near-cancelling paths can fit a click with their edges.
+pub(super) fn energy_spread_like_a_pulse(explained: f64, densest: f64) -> bool {
+    explained.is_finite() && explained > 0.0 && densest <= MAX_BURST_SHARE_EMPIRICAL * explained
+}
+
+/// Rule "one complex amplitude": `q[j]` holds the normal equations
+/// `[Σu², Σuv, Σv², Σu·r, Σv·r]` of the residual `r` on the path basis over
+/// quarter `j` of a single path. The drop in residual that a separate
+/// complex amplitude per quarter would give is χ²(8)-distributed under a
+/// true pulse; above its 1e-4 quantile plus `allowance` the candidate is a
+/// shorter burst, another carrier (±3 %) or a transient.
+pub(super) fn amplitude_constant_over_quarters(
+    q: &[[f64; 5]; 4],
+    sigma2: f64,
+    allowance: f64,
+) -> bool {
+    let mut gain = 0.0;
+    for g in q {
+        let det = g[0] * g[2] - g[1] * g[1];
+        // A quarter without samples (masked) or with a singular basis
+        // has no amplitude of its own to test.
+        if det > SINGULAR_REL * (g[0] + g[2]).powi(2) && det > 0.0 {
+            gain += (g[2] * g[3] * g[3] - 2.0 * g[1] * g[3] * g[4] + g[0] * g[4] * g[4]) / det;
+        }
+    }
+    gain <= sigma2 * chi2_upper(2.0 * QUARTERS as f64) + allowance
+}
+
+/// Whether the two-path grid's best direct start `r1` lies inside the
+/// searched starts `lo1 ..`: on the earliest start the residual may still
+/// fall further before it (the onset the grid was centred on was late, e.g.
+/// on the edge where an echo re-emerges after cancelling the direct path's
+/// middle), so the start is not located and the fit is not accepted (the
+/// caller retries from the first significant leading edge). Measured on
+/// the shallow-water draws of `tests/ranging_scenarios.rs` (seed 1004): a
+/// direct path put 3.5 samples late on the grid's first start, accepted
+/// with a residual of 385 σ² over 57 degrees of freedom, within the 5 %
+/// shape tolerance.
+pub(super) fn start_bracketed(r1: i64, lo1: i64) -> bool {
+    r1 > lo1
+}
+
+/// Rule "the fit carries the coarse peak": the fitted paths' effective
+/// amplitude `eff` (their energy as one pulse's) is at least
+/// `FIT_COARSE_SHARE` of the amplitude the coarse detection implies. A
+/// click whose samples were masked, or a burst the model fits poorly,
+/// keeps less.
+pub(super) fn carries_coarse_peak(eff: f64, a_coarse: f64) -> bool {
+    eff >= FIT_COARSE_SHARE * a_coarse
+}
+
+/// Rule "the direct path carries its share": the direct path of a
+/// two-path fit is at least `DIRECT_SHARE_EMPIRICAL` of the coarse
+/// amplitude (see there).
+pub(super) fn direct_carries_share(direct: f64, a_coarse: f64) -> bool {
+    direct >= DIRECT_SHARE_EMPIRICAL * a_coarse
+}
+
+/// Rule "evidence": a fit of amplitude `amp` over a pulse of `len`
+/// samples explains the pulse energy `snr·len/2` (in units of the noise
+/// variance, those of the coarse power over its noise mean); it must reach
+/// `share` of the candidate threshold `ratio`.
+pub(super) fn explains_threshold(amp: f64, sigma2: f64, len: f64, share: f64, ratio: f64) -> bool {
+    let snr = amp * amp / (2.0 * sigma2);
+    snr * len / 2.0 >= share * ratio
+}
+
+/// Rule "strong enough for two paths": the direct path's SNR
+/// (`A²/2σ²`) reaches `min_snr` (`two_path_min_snr_db`): below it a short
+/// burst (a direct path and a near-cancelling "echo" one burst-length
+/// later) fits about as well as a true overlap.
+pub(super) fn two_path_strong_enough(direct: f64, sigma2: f64, min_snr: f64) -> bool {
+    direct * direct / (2.0 * sigma2) >= min_snr
+}
+
+/// Rule "an onset carries the group's energy": the direct path it fits is
+/// at least `ONSET_MIN_SNR_EMPIRICAL` above the noise per sample.
+pub(super) fn onset_strong(amp: f64, sigma2: f64) -> bool {
+    amp * amp / 2.0 >= ONSET_MIN_SNR_EMPIRICAL * sigma2
+}
+
+/// Rule "two paths beat one": on the same samples, the two-path residual
+/// `two_rss` (of `two_dof` degrees of freedom) is below the best single
+/// path's `one_rss` by `LR_MARGIN` σ², explains the samples down to the
+/// noise's 1e-4 quantile (a misfit neither model explains keeps the single
+/// path), and puts the direct start `tau` at most
+/// `TWO_PATH_MAX_LATER_EMPIRICAL` after the single path's `single_tau`.
+pub(super) fn two_paths_beat_one(
+    two_rss: f64,
+    two_dof: f64,
+    one_rss: f64,
+    tau: f64,
+    single_tau: f64,
+    sigma2: f64,
+) -> bool {
+    two_rss < one_rss - LR_MARGIN * sigma2
+        && two_rss <= sigma2 * chi2_upper(two_dof)
+        && tau <= single_tau + TWO_PATH_MAX_LATER_EMPIRICAL
+}
+
+/// Rule "not a late echo of the previous ping": the earliest arrival of a
+/// window starting at `start_s` is after the previous window's arrival,
+/// its pulse's support and `echo_guard_s` (reverberation of the previous
+/// ping; `DetectionConfig::echo_guard_s`).
+pub(super) fn earliest_arrival_s(
+    start_s: f64,
+    prev_arrival_s: Option<f64>,
+    support_s: f64,
+    echo_guard_s: f64,
+) -> f64 {
+    match prev_arrival_s {
+        Some(p) => start_s.max(p + support_s + echo_guard_s),
+        None => start_s,
+    }
+}
+
+/// The rules a candidate can fail, as [`Trace`] counts them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Rule {
+    /// The fit did not solve (singular, or a non-finite residual).
+    NotFinite,
+    /// The region, cut to the loaded samples, is too short to fit
+    /// (`MIN_REGION_SAMPLES_EMPIRICAL`).
+    ShortRegion,
+    /// "Explained down to the noise" (`residual_within_noise`).
+    Residual,
+    /// "Silent guards" (`guard_quiet`).
+    Guards,
+    /// "A pulse is not a click" (`energy_spread_like_a_pulse`).
+    ClickLike,
+    /// "One complex amplitude" (`amplitude_constant_over_quarters`).
+    Quarters,
+    /// "Evidence" (`explains_threshold` at the mode's share).
+    Evidence,
+    /// "The fit carries the coarse peak" (`carries_coarse_peak`).
+    CoarsePeak,
+    /// "The direct path carries its share" (`direct_carries_share`).
+    DirectShare,
+    /// Two-path fit below `two_path_min_snr_db`.
+    TwoPathSnr,
+    /// "Two paths beat one" (`two_paths_beat_one`).
+    TwoPathNotBetter,
+    /// The two-path grid's start is not bracketed (`start_bracketed`).
+    StartEarlier,
+    /// An earlier onset's fit too weak (`onset_strong`).
+    OnsetWeak,
+    /// An accepted fit outside `[earliest_s, end_s)` (`Call::admits`).
+    OutsideWindow,
+    /// Every noise segment clipped: no trustworthy shape check.
+    NoiseClipped,
+}
+
+impl Rule {
+    /// Number of rules.
+    pub const COUNT: usize = Rule::NoiseClipped as usize + 1;
+}
+
+/// The hypothesis that decided an arrival.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Hypothesis {
+    /// One path (the pulse alone).
+    OnePath,
+    /// A direct path and one overlapping echo.
+    DirectAndEcho,
+    /// An onset of carrier energy before the accepted candidate (a direct
+    /// path its echo nearly cancels).
+    EarlierOnset,
+    /// An onset of carrier energy inside a band the other channels point to.
+    BandOnset,
+}
+
+/// What one decision did (reset at every call; counters only, so the
+/// decision never depends on it): the candidates it tried, how often each
+/// rule rejected a fit, and the hypothesis that decided the arrival.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Trace {
+    pub candidates: u32,
+    pub rejected: [u32; Rule::COUNT],
+    pub decided_by: Option<Hypothesis>,
+}
+
+impl Trace {
+    /// Counts a rejection by `rule`.
+    #[inline]
+    pub fn reject(&mut self, rule: Rule) {
+        let n = &mut self.rejected[rule as usize];
+        *n = n.saturating_add(1);
+    }
+
+    /// How often `rule` rejected a fit.
+    #[cfg(test)]
+    pub fn count(&self, rule: Rule) -> u32 {
+        self.rejected[rule as usize]
+    }
+}
