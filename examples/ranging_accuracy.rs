@@ -643,16 +643,18 @@ const KNOWN_MISSES: &[(&str, &str)] = &[
         "stress multipath ramped:",
         "p95 23.55 cm, max 778.91 cm, detection 97.0 %",
     ),
-    // (With the in-band front end, `ranging::front_end`; before it rect
-    // p95 8.86 cm, max 95.7 m, 97.0 %, ramped p95 5.87 cm, max 18.32 cm,
-    // 96.3 %.)
+    // (With the in-band front end, `ranging::front_end`, and the white
+    // noise level in its windows; before the front end rect p95 8.86 cm,
+    // max 95.7 m, 97.0 %, ramped p95 5.87 cm, max 18.32 cm, 96.3 %; with
+    // it but the filtered samples' own variance as the noise level rect
+    // p95 5.43 cm, max 37.71 cm, 96.7 %, ramped 5.41 cm, 17.25 cm, 96.7 %.)
     (
         "stress harbour rect:",
-        "p95 5.43 cm, max 37.71 cm, detection 96.7 %",
+        "p95 5.70 cm, max 161.66 cm, detection 97.7 %",
     ),
     (
         "stress harbour ramped:",
-        "p95 5.41 cm, max 17.25 cm, detection 96.7 %",
+        "p95 5.36 cm, max 17.25 cm, detection 97.7 %",
     ),
     // A 0.52 ms interferer burst at 7.7 dB, 3 % off the carrier, 20 ms before
     // the ping: 2 fixes 30 m early (docs/ranging.md, "stress rows").
@@ -661,15 +663,16 @@ const KNOWN_MISSES: &[(&str, &str)] = &[
     // band, Marginal fits at noise level once the click's samples are
     // masked). Before the in-band front end: rect 2, ramped 0, because the
     // ship noise inflated the raw-sample variance that also hid 1 harbour
-    // ping in 3; with it the variance is the in-band floor's and these
-    // confirmations pass (docs/ranging.md, "Harbour noise").
+    // ping in 3; with it and the filtered samples' own variance as the
+    // noise level 6 and 15; with the white level (`View::white_noise_scale`)
+    // 4 and 2 (docs/ranging.md, "Harbour noise").
     (
         "stress noise only harbour rect:",
-        "6 invented fixes in 1000 windows",
+        "4 invented fixes in 1000 windows",
     ),
     (
         "stress noise only harbour ramped:",
-        "15 invented fixes in 1000 windows",
+        "2 invented fixes in 1000 windows",
     ),
 ];
 

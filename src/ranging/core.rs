@@ -69,8 +69,9 @@ struct Channel {
 
 impl Channel {
     /// The decider's view: the filtered samples when `filtered`.
-    fn view(&self, filtered: bool) -> View<'_> {
+    fn view(&self, filtered: bool, white_noise_scale: f64) -> View<'_> {
         View {
+            white_noise_scale: if filtered { white_noise_scale } else { 1.0 },
             raw: if filtered { &self.fil } else { &self.raw },
             raw_base: if filtered {
                 self.fil_base
@@ -528,7 +529,10 @@ impl RangingCore {
         // below the pulse's band (`FrontEnd::noise_below_band`), else the
         // raw ones, with the coarse outputs of the samples it reads.
         let mut filtered = [false; CHANNELS];
-        let (a, b) = (w.n0 - self.decider.pre_raw(), w.n1 + self.decider.post_raw());
+        let (a, b) = (
+            w.n0 - self.decider.pre_raw(),
+            w.n1 + self.decider.post_raw(),
+        );
         for (ch, f) in filtered.iter_mut().enumerate() {
             let c = &mut self.chans[ch];
             *f = self
@@ -559,7 +563,8 @@ impl RangingCore {
                 }
             }
         }
-        let views = [0, 1, 2].map(|ch| self.chans[ch].view(filtered[ch]));
+        let scale = self.front.white_noise_scale();
+        let views = [0, 1, 2].map(|ch| self.chans[ch].view(filtered[ch], scale));
         let rec = decide_ping(
             &mut self.decider,
             &mut self.combiner,

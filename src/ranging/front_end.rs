@@ -83,6 +83,8 @@ pub(crate) struct FrontEnd {
     excess_share: f64,
     /// Taps of `L = B∘B` (2M − 1, the triangle), for the test.
     tri: Vec<f32>,
+    /// See [`FrontEnd::white_noise_scale`].
+    white_noise_scale: f64,
 }
 
 /// Segments of a window tested by [`FrontEnd::noise_below_band`] (as the
@@ -168,6 +170,7 @@ impl FrontEnd {
             block,
             excess_share: f64::INFINITY,
             tri: Vec::new(),
+            white_noise_scale: 1.0,
         };
         if m > 0 {
             let tri: Vec<f64> = (0..2 * m - 1)
@@ -179,8 +182,22 @@ impl FrontEnd {
             fe.excess_share = excess_threshold(&tri);
             fe.tri = tri.iter().map(|&v| v as f32).collect();
         }
+        if m > 0 {
+            let kept: f64 = fe.impulse_response().iter().map(|h| h * h).sum();
+            fe.white_noise_scale = 1.0 / kept;
+        }
         fe.reset();
         fe
+    }
+
+    /// The white noise level over the variance per sample the front end
+    /// leaves of white noise (1 / Σ h², Parseval: ≈ 1 / 0.72, 1 / 0.78,
+    /// 1 / 0.89 at 40 / 48 / 96 kHz; 1 for the identity). The front end
+    /// keeps the pulse's band at gain 1, so the noise a fit's amplitude
+    /// sees is the white level; the filtered samples' own variance is
+    /// lower by the share removed below the band.
+    pub fn white_noise_scale(&self) -> f64 {
+        self.white_noise_scale
     }
 
     /// Samples by which the output lags the input (`2(M − 1)`; 0 for the
@@ -584,6 +601,9 @@ mod tests {
                 / steps as f64;
             assert!((e - integral).abs() < 1e-4, "{fs}: {e} vs {integral}");
             assert!((lo..hi).contains(&e), "{fs}: {e}");
+            // The decider's white level in a filtered window is its
+            // samples' variance over this share.
+            assert!((fe.white_noise_scale() * e - 1.0).abs() < 1e-12, "{fs}");
         }
     }
 }

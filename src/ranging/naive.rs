@@ -116,6 +116,11 @@ pub fn process(
             raw_base: -(pad as i64),
             coarse: &coarse_vals[ch],
             coarse_base: q0,
+            white_noise_scale: if filtered[ch] {
+                front.white_noise_scale()
+            } else {
+                1.0
+            },
         };
         let views = [view(0), view(1), view(2)];
         let rec = decide_ping(&mut decider, &mut combiner, &views, &w, &mut memory, config);

@@ -126,6 +126,7 @@ fn decide_alone(config: &RangingConfig, raw: &[f32]) -> (Option<ChannelArrival>,
         raw_base: 0,
         coarse: &c,
         coarse_base: 0,
+        white_noise_scale: 1.0,
     };
     let w = window_for(config, 1);
     let found = d.decide(&v, &w, None, None);
@@ -283,6 +284,7 @@ fn a_late_echo_of_the_previous_ping_is_no_candidate() {
         raw_base: 0,
         coarse: &c,
         coarse_base: 0,
+        white_noise_scale: 1.0,
     };
     let prev = t0 / FS - 5e-3;
     assert!(d.decide(&v, &w, None, None).is_some());

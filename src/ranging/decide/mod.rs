@@ -89,6 +89,12 @@ pub(crate) struct View<'a> {
     pub raw_base: i64,
     pub coarse: &'a [f32],
     pub coarse_base: i64,
+    /// The white noise level per sample over the variance per sample the
+    /// raw samples show: 1 for the capture's samples; for the in-band
+    /// front end's (`ranging::front_end`), 1 / the share of white noise
+    /// it keeps, since it removes noise only below the pulse's band and
+    /// the fits' amplitudes see the in-band level.
+    pub white_noise_scale: f64,
 }
 
 impl View<'_> {

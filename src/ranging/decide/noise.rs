@@ -80,6 +80,6 @@ impl Decider {
             .s
             .seg
             .select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-        m.max(POWER_FLOOR)
+        (*m * v.white_noise_scale).max(POWER_FLOOR)
     }
 }

@@ -163,6 +163,7 @@ fn a_region_outside_the_buffer_fails_instead_of_reading_zeros() {
         raw_base: 0,
         coarse: &[],
         coarse_base: 0,
+        white_noise_scale: 1.0,
     };
     d.s.load(&v, -5, 50, d.p.clip);
 }
