@@ -84,15 +84,16 @@ const OVERHEAD: Levels = Levels {
     max_max_m: 2.16,
     max_rmse_over_crb: 3.30,
 };
-/// Harbour. Measured: detection 98.60 % (1201 of 1218), 12 false, p95
-/// 8.47 cm, max 9.49 m, RMSE/CRB 16.0, 0 invented, with the in-band front
-/// end (`ranging::front_end`; before it 67.98 %, 44 false, p95 2.14 m, max
-/// 19.68 m, RMSE/CRB 261).
+/// Harbour. Measured: detection 98.85 % (1204 fixes), 9 false, p95
+/// 9.87 cm, max 7.77 m, RMSE/CRB 16.0, 0 invented, with the in-band front
+/// end (`ranging::front_end`) and the white noise level in its windows
+/// (before that level: 98.60 %, 12 false, p95 8.47 cm, max 9.49 m; before
+/// the front end 67.98 %, 44 false, p95 2.14 m, max 19.68 m, RMSE/CRB 261).
 const HARBOUR: Levels = Levels {
-    min_detection: 0.966,
-    max_false_fixes: 15,
-    max_p95_m: 0.106,
-    max_max_m: 11.9,
+    min_detection: 0.969,
+    max_false_fixes: 12,
+    max_p95_m: 0.123,
+    max_max_m: 9.7,
     max_rmse_over_crb: 20.0,
 };
 /// Clipped (1–4× full scale, int16). Measured: detection 100.00 %, 0 false,
