@@ -188,9 +188,9 @@ impl FollowerConfig {
     /// models from [`LINE_SPEED_WANDER_M_PER_S`], [`LINE_WANDER_TIME_S`],
     /// [`TURN_SPEED_CHANGE_M_PER_S`], [`TURN_TIME_S`] and [`LINE_TIME_S`]
     /// (a single constant-velocity filter had to trade the lag at a corner
-    /// against the noise on a line with one PSD; 0.05 m²/s³ gave 0.203 m
+    /// against the noise on a line with one PSD; 0.05 m²/s³ gave 0.208 m
     /// of mean distance in the sync trial where the two models give
-    /// 0.196 m). The gate is the χ²
+    /// 0.1975 m, `docs/sim.md`). The gate is the χ²
     /// (2 dof) quantile for a false rejection probability of 1e-4:
     /// −2·ln(1e-4) = 18.42. The GNSS variance: 1.1 cm per axis (RTK 1 cm +
     /// 1 ppm at 1 km); its velocity noise 0.05 m/s (a receiver's Doppler
