@@ -9,6 +9,12 @@ use crate::ranging::fit::{trend, GridNuisance, MAX_BASIS, TREND_TERMS};
 /// `Σuy`, `Σvy`, then `Σu·T_k`, `Σv·T_k` of the nuisance terms.
 pub(super) const GRID_SUMS: usize = 5 + 2 * TREND_TERMS;
 
+/// Direct starts whose least residual the grid's first pass keeps on the
+/// stack (a larger grid runs its second pass over every start: the same
+/// result, slower). A capacity, not a threshold: it only decides which
+/// starts' pairs are recomputed, never which pair is chosen.
+const ROW_MINIMA: usize = 128;
+
 impl Decider {
     /// The least-squares two-path fit of the loaded sub-region `[a, b)` at
     /// every pair of integer starts: the direct path at `r1 ∈ [lo1, hi1]`,
@@ -111,8 +117,15 @@ impl Decider {
         // residual; when the model does not fit the samples exactly (a
         // pulse a sample longer than the template) such a pair can win by
         // noise and put the start samples early.
+        //
+        // The first pass keeps each direct start's least residual (up to
+        // `ROW_MINIMA` starts): the second skips the starts none of whose
+        // pairs can be within the tie, the same pairs being recomputed to
+        // the same bits otherwise.
         let mut tie = f64::INFINITY;
         let (mut strongest, mut chosen) = (f64::NEG_INFINITY, FAIL);
+        let mut row_min = [f64::INFINITY; ROW_MINIMA];
+        let rows_kept = ((hi1 - lo1 + 1) as usize) <= ROW_MINIMA;
         for pass in 0..2 {
             if pass == 1 {
                 if !best.2.is_finite() {
@@ -121,7 +134,13 @@ impl Decider {
                 tie = best.2 + GRID_TIE * sigma2;
             }
             for r1 in lo1..=hi1 {
-                let p1 = self.s.grid_sums[(r1 - lo1) as usize];
+                let row = (r1 - lo1) as usize;
+                // (`!(≤)`: a start whose pairs all failed, or gave NaN,
+                // has no pair the tie test would take either.)
+                if pass == 1 && rows_kept && !(row_min[row] <= tie) {
+                    continue;
+                }
+                let p1 = self.s.grid_sums[row];
                 for d in dmin..=self.pulse.max_delta {
                     let r2 = r1 + d;
                     if r2 as usize >= len {
@@ -150,6 +169,9 @@ impl Decider {
                     if pass == 0 {
                         if rss < best.2 {
                             best = (r1, r2, rss);
+                        }
+                        if rows_kept && rss < row_min[row] {
+                            row_min[row] = rss;
                         }
                     } else if rss <= tie && power > strongest {
                         strongest = power;
