@@ -135,9 +135,10 @@ impl Decider {
             }
             for r1 in lo1..=hi1 {
                 let row = (r1 - lo1) as usize;
-                // (`!(≤)`: a start whose pairs all failed, or gave NaN,
-                // has no pair the tie test would take either.)
-                if pass == 1 && rows_kept && !(row_min[row] <= tie) {
+                // (`row_min` is never NaN: a start whose pairs all failed
+                // or gave NaN keeps ∞ and is skipped, its pairs failing the
+                // tie test too; a NaN tie skips nothing.)
+                if pass == 1 && rows_kept && row_min[row] > tie {
                     continue;
                 }
                 let p1 = self.s.grid_sums[row];
