@@ -755,8 +755,20 @@ pub(crate) type StartSums = [f64; 5 + 2 * TREND_TERMS];
 /// their nuisance block, which is the same for every pair of starts: it is
 /// factored once per grid, each start's sums are projected once
 /// ([`GridNuisance::project`]), and each pair solves a 4 × 4 system
-/// ([`GridNuisance::pair`]) instead of the full 12 × 12 one: the same
+/// ([`GridNuisance::pair_in_row`]) instead of the full 12 × 12 one: the same
 /// solution (to rounding) as [`solve_normal`] on the full matrix.
+/// A direct start's share of [`GridNuisance::pair_in_row`] ([`GridNuisance::row`]).
+pub(crate) struct GridRow {
+    /// The Schur complement's Cholesky factor, rows 0 and 1 filled.
+    l: [[f64; 4]; 4],
+    /// The forward solve, entries 0 and 1 filled.
+    zp: [f64; 4],
+    /// `|z|²` of the nuisance's forward solve.
+    zz: f64,
+    /// The pivot floor.
+    tiny: f64,
+}
+
 pub(crate) struct GridNuisance {
     nu: NuisanceGram,
     /// Largest diagonal entry of the full matrices seen so far (the
@@ -819,47 +831,19 @@ impl GridNuisance {
         p[5 + TREND_TERMS..5 + 2 * TREND_TERMS].copy_from_slice(&zv);
     }
 
-    /// The two-path fit of the direct path with projected sums `p1` and the
-    /// echo with `p2`, given their cross sums over the overlap
-    /// `[Σu1·u2, Σu1·v2, Σv1·u2, Σv1·v2]`: `(rss, a² + b²)` of the direct
-    /// path, or `None` where the full matrix is not numerically positive
-    /// definite (a pivot at most `1e-10` of the largest diagonal entry, the
-    /// rule of [`solve_normal`]).
-    pub fn pair(&self, p1: &StartSums, p2: &StartSums, cross: [f64; 4]) -> Option<(f64, f64)> {
-        let [cuu, cuv, cvu, cvv] = cross;
-        let part = |p: &StartSums, k: usize| {
-            let mut z = [0.0f64; TREND_TERMS];
-            z.copy_from_slice(&p[5 + k * TREND_TERMS..5 + (k + 1) * TREND_TERMS]);
-            z
-        };
-        let (u1, v1, u2, v2) = (part(p1, 0), part(p1, 1), part(p2, 0), part(p2, 1));
-        let dot = |a: &[f64; TREND_TERMS], b: &[f64; TREND_TERMS]| {
-            let mut acc = 0.0;
-            for t in 0..TREND_TERMS {
-                acc += a[t] * b[t];
-            }
-            acc
-        };
-        // The 4 × 4 Schur complement (lower triangle): direct (u, v), echo (u, v).
-        let mut sc = [[0.0f64; 4]; 4];
-        sc[0][0] = p1[0];
-        sc[1][0] = p1[1];
-        sc[1][1] = p1[2];
-        sc[2][0] = cuu - dot(&u2, &u1);
-        sc[2][1] = cvu - dot(&u2, &v1);
-        sc[2][2] = p2[0];
-        sc[3][0] = cuv - dot(&v2, &u1);
-        sc[3][1] = cvv - dot(&v2, &v1);
-        sc[3][2] = p2[1];
-        sc[3][3] = p2[2];
-        let rr = [p1[3], p1[4], p2[3], p2[4]];
+    /// The part of [`GridNuisance::pair_in_row`] that depends on the direct
+    /// start alone (the Cholesky factor's and the forward solve's first
+    /// two rows, and `|z|²`), computed once per direct start; `None` where
+    /// every pair of that start fails.
+    pub fn row(&self, p1: &StartSums) -> Option<GridRow> {
         let tiny = self.scale * 1e-10;
         let nuisance_positive = self.nu.pivot_min > tiny;
         if !nuisance_positive {
             return None;
         }
+        let sc = [[p1[0], 0.0], [p1[1], p1[2]]];
         let mut l = [[0.0f64; 4]; 4];
-        for i in 0..4 {
+        for i in 0..2 {
             for j in 0..=i {
                 let mut v = sc[i][j];
                 for p in 0..j {
@@ -875,8 +859,84 @@ impl GridNuisance {
                 }
             }
         }
+        let rr = [p1[3], p1[4]];
         let mut zp = [0.0f64; 4];
-        for i in 0..4 {
+        for i in 0..2 {
+            let mut v = rr[i];
+            for p in 0..i {
+                v -= l[i][p] * zp[p];
+            }
+            zp[i] = v / l[i][i];
+        }
+        let mut zz = 0.0;
+        for t in 0..TREND_TERMS {
+            zz += self.nu.z[t] * self.nu.z[t];
+        }
+        Some(GridRow { l, zp, zz, tiny })
+    }
+
+    /// The two-path fit of the direct path with projected sums `p1` and the
+    /// echo with `p2`, given their cross sums over the overlap
+    /// `[Σu1·u2, Σu1·v2, Σv1·u2, Σv1·v2]`: `(rss, a² + b²)` of the direct
+    /// path, or `None` where the full matrix is not numerically positive
+    /// definite (a pivot at most `1e-10` of the largest diagonal entry, the
+    /// rule of [`solve_normal`]).
+    /// `row` is the direct start's [`GridNuisance::row`] (the factor's
+    /// first rows, shared by all its pairs: the same operations in the
+    /// same order as one solve per pair, so the same bits).
+    #[inline]
+    pub fn pair_in_row(
+        &self,
+        row: &GridRow,
+        p1: &StartSums,
+        p2: &StartSums,
+        cross: [f64; 4],
+    ) -> Option<(f64, f64)> {
+        let [cuu, cuv, cvu, cvv] = cross;
+        let part = |p: &StartSums, k: usize| {
+            let mut z = [0.0f64; TREND_TERMS];
+            z.copy_from_slice(&p[5 + k * TREND_TERMS..5 + (k + 1) * TREND_TERMS]);
+            z
+        };
+        let (u1, v1, u2, v2) = (part(p1, 0), part(p1, 1), part(p2, 0), part(p2, 1));
+        let dot = |a: &[f64; TREND_TERMS], b: &[f64; TREND_TERMS]| {
+            let mut acc = 0.0;
+            for t in 0..TREND_TERMS {
+                acc += a[t] * b[t];
+            }
+            acc
+        };
+        // The 4 × 4 Schur complement (lower triangle) below the direct
+        // block: direct (u, v), echo (u, v).
+        let mut sc = [[0.0f64; 4]; 4];
+        sc[2][0] = cuu - dot(&u2, &u1);
+        sc[2][1] = cvu - dot(&u2, &v1);
+        sc[2][2] = p2[0];
+        sc[3][0] = cuv - dot(&v2, &u1);
+        sc[3][1] = cvv - dot(&v2, &v1);
+        sc[3][2] = p2[1];
+        sc[3][3] = p2[2];
+        let rr = [p1[3], p1[4], p2[3], p2[4]];
+        let tiny = row.tiny;
+        let mut l = row.l;
+        for i in 2..4 {
+            for j in 0..=i {
+                let mut v = sc[i][j];
+                for p in 0..j {
+                    v -= l[i][p] * l[j][p];
+                }
+                if i == j {
+                    if v.is_nan() || v <= tiny {
+                        return None;
+                    }
+                    l[i][i] = v.sqrt();
+                } else {
+                    l[i][j] = v / l[j][j];
+                }
+            }
+        }
+        let mut zp = row.zp;
+        for i in 2..4 {
             let mut v = rr[i];
             for p in 0..i {
                 v -= l[i][p] * zp[p];
@@ -892,7 +952,7 @@ impl GridNuisance {
             x[i] = v / l[i][i];
         }
         // Explained energy rᵀG⁻¹r = |z|² + r'ᵀS⁻¹r'.
-        let explained = dot(&self.nu.z, &self.nu.z) + (0..4).map(|i| x[i] * rr[i]).sum::<f64>();
+        let explained = row.zz + (0..4).map(|i| x[i] * rr[i]).sum::<f64>();
         Some(((self.nu.yy - explained).max(0.0), x[0] * x[0] + x[1] * x[1]))
     }
 }

@@ -142,6 +142,10 @@ impl Decider {
                     continue;
                 }
                 let p1 = self.s.grid_sums[row];
+                // Every pair of a start whose own block fails fails.
+                let Some(row_part) = nuisance.row(&p1) else {
+                    continue;
+                };
                 for d in dmin..=self.pulse.max_delta {
                     let r2 = r1 + d;
                     if r2 as usize >= len {
@@ -164,7 +168,9 @@ impl Decider {
                         cvu += wm * v1 * u2;
                         cvv += wm * v1 * v2;
                     }
-                    let Some((rss, power)) = nuisance.pair(&p1, &p2, [cuu, cuv, cvu, cvv]) else {
+                    let Some((rss, power)) =
+                        nuisance.pair_in_row(&row_part, &p1, &p2, [cuu, cuv, cvu, cvv])
+                    else {
                         continue;
                     };
                     if pass == 0 {
