@@ -1368,6 +1368,143 @@ mod tests {
         }
     }
 
+    /// The two-path grid's solve as one function per pair (main at c58184f,
+    /// before the per-start share was split off), for the bit-identity test.
+    fn pair_reference(
+        g: &GridNuisance,
+        p1: &StartSums,
+        p2: &StartSums,
+        cross: [f64; 4],
+    ) -> Option<(f64, f64)> {
+        let this = g;
+        let [cuu, cuv, cvu, cvv] = cross;
+        let part = |p: &StartSums, k: usize| {
+            let mut z = [0.0f64; TREND_TERMS];
+            z.copy_from_slice(&p[5 + k * TREND_TERMS..5 + (k + 1) * TREND_TERMS]);
+            z
+        };
+        let (u1, v1, u2, v2) = (part(p1, 0), part(p1, 1), part(p2, 0), part(p2, 1));
+        let dot = |a: &[f64; TREND_TERMS], b: &[f64; TREND_TERMS]| {
+            let mut acc = 0.0;
+            for t in 0..TREND_TERMS {
+                acc += a[t] * b[t];
+            }
+            acc
+        };
+        // The 4 × 4 Schur complement (lower triangle): direct (u, v), echo (u, v).
+        let mut sc = [[0.0f64; 4]; 4];
+        sc[0][0] = p1[0];
+        sc[1][0] = p1[1];
+        sc[1][1] = p1[2];
+        sc[2][0] = cuu - dot(&u2, &u1);
+        sc[2][1] = cvu - dot(&u2, &v1);
+        sc[2][2] = p2[0];
+        sc[3][0] = cuv - dot(&v2, &u1);
+        sc[3][1] = cvv - dot(&v2, &v1);
+        sc[3][2] = p2[1];
+        sc[3][3] = p2[2];
+        let rr = [p1[3], p1[4], p2[3], p2[4]];
+        let tiny = this.scale * 1e-10;
+        let nuisance_positive = this.nu.pivot_min > tiny;
+        if !nuisance_positive {
+            return None;
+        }
+        let mut l = [[0.0f64; 4]; 4];
+        for i in 0..4 {
+            for j in 0..=i {
+                let mut v = sc[i][j];
+                for p in 0..j {
+                    v -= l[i][p] * l[j][p];
+                }
+                if i == j {
+                    if v.is_nan() || v <= tiny {
+                        return None;
+                    }
+                    l[i][i] = v.sqrt();
+                } else {
+                    l[i][j] = v / l[j][j];
+                }
+            }
+        }
+        let mut zp = [0.0f64; 4];
+        for i in 0..4 {
+            let mut v = rr[i];
+            for p in 0..i {
+                v -= l[i][p] * zp[p];
+            }
+            zp[i] = v / l[i][i];
+        }
+        let mut x = [0.0f64; 4];
+        for i in (0..4).rev() {
+            let mut v = zp[i];
+            for p in i + 1..4 {
+                v -= l[p][i] * x[p];
+            }
+            x[i] = v / l[i][i];
+        }
+        // Explained energy rᵀG⁻¹r = |z|² + r'ᵀS⁻¹r'.
+        let explained = dot(&this.nu.z, &this.nu.z) + (0..4).map(|i| x[i] * rr[i]).sum::<f64>();
+        Some(((this.nu.yy - explained).max(0.0), x[0] * x[0] + x[1] * x[1]))
+    }
+
+    #[test]
+    fn grid_pair_from_its_row_is_bit_identical_to_one_solve_per_pair() {
+        use crate::rng::Rng;
+        let mut rng = Rng::new(66);
+        let (mut solved, mut failed) = (0, 0);
+        for trial in 0..300 {
+            let len = 40 + (rng.uniform() * 200.0) as usize;
+            let mut tt = [[0.0f64; TREND_TERMS]; TREND_TERMS];
+            let mut ty = [0.0f64; TREND_TERMS];
+            let mut yy = 0.0;
+            for m in 0..len {
+                let t = trend(m, len);
+                let y = rng.uniform() - 0.5;
+                yy += y * y;
+                for i in 0..TREND_TERMS {
+                    ty[i] += t[i] * y;
+                    for j in 0..=i {
+                        tt[i][j] += t[i] * t[j];
+                    }
+                }
+            }
+            let Some(mut g) = GridNuisance::new(&tt, &ty, yy) else {
+                continue;
+            };
+            let mut start = |rng: &mut Rng| {
+                let mut p: StartSums = [0.0; 5 + 2 * TREND_TERMS];
+                for v in p.iter_mut() {
+                    *v = rng.uniform() - 0.5;
+                }
+                // Own energies: mostly well above the projections, some
+                // (every 7th trial) near-singular.
+                let e = if trial % 7 == 0 { 1e-9 } else { 5.0 };
+                p[0] = e + rng.uniform();
+                p[2] = e + rng.uniform();
+                g.project(&mut p);
+                p
+            };
+            let (p1, p2) = (start(&mut rng), start(&mut rng));
+            let cross = [0.0; 4].map(|_: f64| rng.uniform() - 0.5);
+            let old = pair_reference(&g, &p1, &p2, cross);
+            let new = g
+                .row(&p1)
+                .and_then(|row| g.pair_in_row(&row, &p1, &p2, cross));
+            let bits = |r: Option<(f64, f64)>| r.map(|(a, b)| (a.to_bits(), b.to_bits()));
+            assert_eq!(bits(old), bits(new), "trial {trial}");
+            if old.is_some() {
+                solved += 1;
+            } else {
+                failed += 1;
+            }
+        }
+        // Both the solved and the failing branches were compared.
+        assert!(
+            solved > 100 && failed > 10,
+            "{solved} solved, {failed} failed"
+        );
+    }
+
     #[test]
     fn brent_and_golden_find_the_same_smooth_minimum() {
         use crate::rng::Rng;
