@@ -153,20 +153,24 @@ impl Decider {
                     }
                     let p2 = self.s.grid_sums[(r2 - lo1) as usize];
                     // Cross sums over the overlap: direct index i, echo i − d.
+                    // (The overlap ends at the template's or the region's
+                    // end, `r1 + i < len`: sliced once, so the loop runs
+                    // without index checks, in the same order.)
                     let (mut cuu, mut cuv, mut cvu, mut cvv) = (0.0, 0.0, 0.0, 0.0);
-                    for i in d as usize..ds {
-                        let m = r1 as usize + i;
-                        if m >= len {
-                            break;
+                    let (hu, hv) = (&self.pulse.hu[..], &self.pulse.hv[..]);
+                    let (r1u, du) = (r1 as usize, d as usize);
+                    let end = ds.min(len - r1u).min(hu.len()).min(hv.len());
+                    if du < end {
+                        let direct = hu[du..end].iter().zip(&hv[du..end]);
+                        let echo = hu[..end - du].iter().zip(&hv[..end - du]);
+                        for ((&wm, (&u1, &v1)), (&u2, &v2)) in
+                            w[r1u + du..r1u + end].iter().zip(direct).zip(echo)
+                        {
+                            cuu += wm * u1 * u2;
+                            cuv += wm * u1 * v2;
+                            cvu += wm * v1 * u2;
+                            cvv += wm * v1 * v2;
                         }
-                        let wm = w[m];
-                        let (u1, v1) = (self.pulse.hu[i], self.pulse.hv[i]);
-                        let (u2, v2) =
-                            (self.pulse.hu[i - d as usize], self.pulse.hv[i - d as usize]);
-                        cuu += wm * u1 * u2;
-                        cuv += wm * u1 * v2;
-                        cvu += wm * v1 * u2;
-                        cvv += wm * v1 * v2;
                     }
                     let Some((rss, power)) =
                         nuisance.pair_in_row(&row_part, &p1, &p2, [cuu, cuv, cvu, cvv])
