@@ -9,6 +9,12 @@ use crate::ranging::fit::{trend, GridNuisance, MAX_BASIS, TREND_TERMS};
 /// `Σuy`, `Σvy`, then `Σu·T_k`, `Σv·T_k` of the nuisance terms.
 pub(super) const GRID_SUMS: usize = 5 + 2 * TREND_TERMS;
 
+/// Direct starts whose least residual the grid's first pass keeps on the
+/// stack (a larger grid runs its second pass over every start: the same
+/// result, slower). A capacity, not a threshold: it only decides which
+/// starts' pairs are recomputed, never which pair is chosen.
+const ROW_MINIMA: usize = 128;
+
 impl Decider {
     /// The least-squares two-path fit of the loaded sub-region `[a, b)` at
     /// every pair of integer starts: the direct path at `r1 ∈ [lo1, hi1]`,
@@ -111,8 +117,15 @@ impl Decider {
         // residual; when the model does not fit the samples exactly (a
         // pulse a sample longer than the template) such a pair can win by
         // noise and put the start samples early.
+        //
+        // The first pass keeps each direct start's least residual (up to
+        // `ROW_MINIMA` starts): the second skips the starts none of whose
+        // pairs can be within the tie, the same pairs being recomputed to
+        // the same bits otherwise.
         let mut tie = f64::INFINITY;
         let (mut strongest, mut chosen) = (f64::NEG_INFINITY, FAIL);
+        let mut row_min = [f64::INFINITY; ROW_MINIMA];
+        let rows_kept = ((hi1 - lo1 + 1) as usize) <= ROW_MINIMA;
         for pass in 0..2 {
             if pass == 1 {
                 if !best.2.is_finite() {
@@ -121,7 +134,18 @@ impl Decider {
                 tie = best.2 + GRID_TIE * sigma2;
             }
             for r1 in lo1..=hi1 {
-                let p1 = self.s.grid_sums[(r1 - lo1) as usize];
+                let row = (r1 - lo1) as usize;
+                // (`row_min` is never NaN: a start whose pairs all failed
+                // or gave NaN keeps ∞ and is skipped, its pairs failing the
+                // tie test too; a NaN tie skips nothing.)
+                if pass == 1 && rows_kept && row_min[row] > tie {
+                    continue;
+                }
+                let p1 = self.s.grid_sums[row];
+                // Every pair of a start whose own block fails fails.
+                let Some(row_part) = nuisance.row(&p1) else {
+                    continue;
+                };
                 for d in dmin..=self.pulse.max_delta {
                     let r2 = r1 + d;
                     if r2 as usize >= len {
@@ -129,27 +153,36 @@ impl Decider {
                     }
                     let p2 = self.s.grid_sums[(r2 - lo1) as usize];
                     // Cross sums over the overlap: direct index i, echo i − d.
+                    // (The overlap ends at the template's or the region's
+                    // end, `r1 + i < len`: sliced once, so the loop runs
+                    // without index checks, in the same order.)
                     let (mut cuu, mut cuv, mut cvu, mut cvv) = (0.0, 0.0, 0.0, 0.0);
-                    for i in d as usize..ds {
-                        let m = r1 as usize + i;
-                        if m >= len {
-                            break;
+                    let (hu, hv) = (&self.pulse.hu[..], &self.pulse.hv[..]);
+                    let (r1u, du) = (r1 as usize, d as usize);
+                    let end = ds.min(len - r1u).min(hu.len()).min(hv.len());
+                    if du < end {
+                        let direct = hu[du..end].iter().zip(&hv[du..end]);
+                        let echo = hu[..end - du].iter().zip(&hv[..end - du]);
+                        for ((&wm, (&u1, &v1)), (&u2, &v2)) in
+                            w[r1u + du..r1u + end].iter().zip(direct).zip(echo)
+                        {
+                            cuu += wm * u1 * u2;
+                            cuv += wm * u1 * v2;
+                            cvu += wm * v1 * u2;
+                            cvv += wm * v1 * v2;
                         }
-                        let wm = w[m];
-                        let (u1, v1) = (self.pulse.hu[i], self.pulse.hv[i]);
-                        let (u2, v2) =
-                            (self.pulse.hu[i - d as usize], self.pulse.hv[i - d as usize]);
-                        cuu += wm * u1 * u2;
-                        cuv += wm * u1 * v2;
-                        cvu += wm * v1 * u2;
-                        cvv += wm * v1 * v2;
                     }
-                    let Some((rss, power)) = nuisance.pair(&p1, &p2, [cuu, cuv, cvu, cvv]) else {
+                    let Some((rss, power)) =
+                        nuisance.pair_in_row(&row_part, &p1, &p2, [cuu, cuv, cvu, cvv])
+                    else {
                         continue;
                     };
                     if pass == 0 {
                         if rss < best.2 {
                             best = (r1, r2, rss);
+                        }
+                        if rows_kept && rss < row_min[row] {
+                            row_min[row] = rss;
                         }
                     } else if rss <= tie && power > strongest {
                         strongest = power;
