@@ -618,7 +618,8 @@ fn synth_section(failures: &mut Vec<String>) {
 /// Rows known to miss their goal, each with the value measured when it was
 /// put here (`cargo run --profile fastrel --example ranging_accuracy`, the
 /// commit in docs/ranging.md) and why. A miss whose text starts with one of
-/// these prefixes is reported as known; any other miss fails the run (exit
+/// these prefixes is reported as known unless it is worse than its listed
+/// figures (`worse_than_listed`); any other miss fails the run (exit
 /// status 1), so a regression fails CI. A listed row that meets its goal
 /// again is reported as "now met" so the entry can be removed.
 const KNOWN_MISSES: &[(&str, &str)] = &[
@@ -676,17 +677,90 @@ const KNOWN_MISSES: &[(&str, &str)] = &[
     ),
 ];
 
+/// The number right after `key` in `s` (`"p95 5.70 cm"` → 5.70 for
+/// `"p95 "`).
+fn number_after(s: &str, key: &str) -> Option<f64> {
+    let rest = &s[s.find(key)? + key.len()..];
+    let end = rest
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(rest.len());
+    rest[..end].parse().ok()
+}
+
+/// The number right before `key` in `s` (`"4 invented fixes"` → 4 for
+/// `" invented fixes"`).
+fn number_before(s: &str, key: &str) -> Option<f64> {
+    let head = &s[..s.find(key)?];
+    let start = head
+        .rfind(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .map_or(0, |i| i + 1);
+    head[start..].parse().ok()
+}
+
+/// Why the measured miss `f` is worse than its listed values `m`, if it
+/// is: each figure the listing names (p95 and max in cm, detection %, the
+/// ratio to exact ML, invented fixes, outliers) against the listed value
+/// plus a margin (errors and ratios 5 % above, detection 0.5 point below,
+/// counts one more; the rows are deterministic, so the margin only absorbs
+/// a change in the last printed digit).
+fn worse_than_listed(f: &str, m: &str) -> Option<String> {
+    let higher_is_worse: [(&str, fn(&str) -> Option<f64>, f64, f64); 5] = [
+        ("p95", |t| number_after(t, "p95 "), 1.05, 0.0),
+        ("max", |t| number_after(t, "max "), 1.05, 0.0),
+        (
+            "ratio to exact ML",
+            |t| number_before(t, "× exact ML"),
+            1.05,
+            0.0,
+        ),
+        (
+            "invented fixes",
+            |t| number_before(t, " invented fixes"),
+            1.0,
+            1.0,
+        ),
+        ("outliers", |t| number_before(t, " outliers"), 1.0, 1.0),
+    ];
+    for (what, get, factor, extra) in higher_is_worse {
+        if let Some(listed) = get(m) {
+            match get(f) {
+                Some(now) if now <= listed * factor + extra => {}
+                Some(now) => return Some(format!("{what} {now} > {listed}")),
+                None => return Some(format!("{what} not measured")),
+            }
+        }
+    }
+    if let Some(listed) = number_after(m, "detection ") {
+        match number_after(f, "detection ") {
+            Some(now) if now >= listed - 0.5 => {}
+            Some(now) => return Some(format!("detection {now} % < {listed} %")),
+            None => return Some("detection not measured".to_string()),
+        }
+    }
+    None
+}
+
 fn main() {
     let mut failures: Vec<String> = vec![];
     synth_section(&mut failures);
     stress_section(&mut failures);
     let known = |f: &str| KNOWN_MISSES.iter().find(|(p, _)| f.starts_with(p));
-    let (listed, unexpected): (Vec<&String>, Vec<&String>) =
+    let (listed, mut unexpected): (Vec<&String>, Vec<&String>) =
         failures.iter().partition(|f| known(f).is_some());
     println!("Known misses: {}", listed.len());
+    // A known miss still fails the run when it got worse than listed.
+    let mut regressed = vec![];
     for f in &listed {
-        println!("  KNOWN: {f} (listed at {})", known(f).unwrap().1);
+        let m = known(f).unwrap().1;
+        match worse_than_listed(f, m) {
+            Some(why) => {
+                println!("  REGRESSED: {f} (listed at {m}: {why})");
+                regressed.push(*f);
+            }
+            None => println!("  KNOWN: {f} (listed at {m})"),
+        }
     }
+    unexpected.extend(regressed);
     let only = std::env::var_os("RANGING_ONLY").is_some();
     for (p, m) in KNOWN_MISSES {
         if !only && !failures.iter().any(|f| f.starts_with(p)) {
