@@ -703,8 +703,12 @@ fn number_before(s: &str, key: &str) -> Option<f64> {
 /// plus a margin (errors and ratios 5 % above, detection 0.5 point below,
 /// counts one more; the rows are deterministic, so the margin only absorbs
 /// a change in the last printed digit).
+/// A figure of a miss's text where higher is worse: its name, how to read
+/// it, and the margin (factor, then added) it may exceed its listing by.
+type Figure = (&'static str, fn(&str) -> Option<f64>, f64, f64);
+
 fn worse_than_listed(f: &str, m: &str) -> Option<String> {
-    let higher_is_worse: [(&str, fn(&str) -> Option<f64>, f64, f64); 5] = [
+    let higher_is_worse: [Figure; 5] = [
         ("p95", |t| number_after(t, "p95 "), 1.05, 0.0),
         ("max", |t| number_after(t, "max "), 1.05, 0.0),
         (
