@@ -81,15 +81,10 @@ pub struct HullModel {
 pub struct FollowerConfig {
     /// The hull.
     pub hull: HullModel,
-    /// White-acceleration PSD of the UUV model on a straight line, m²/s³.
-    pub accel_psd_m2_s3: f64,
-    /// White-acceleration PSD of the UUV model in a turn, m²/s³ (equal to
-    /// `accel_psd_m2_s3`: one plain constant-velocity filter).
-    pub manoeuvre_accel_psd_m2_s3: f64,
-    /// Mean time between the UUV's turns, s.
-    pub quiet_sojourn_s: f64,
-    /// Mean duration of a turn, s.
-    pub manoeuvre_sojourn_s: f64,
+    /// The UUV filter's two regimes (straight line, turn) and how the UUV
+    /// switches between them ([`ManoeuvreModel`]; equal PSDs give one plain
+    /// constant-velocity filter).
+    pub uuv_model: ManoeuvreModel,
     /// Innovation gate on the squared Mahalanobis distance (2 dof).
     pub gate_chi2: f64,
     /// Velocity σ of a new track, m/s.
@@ -204,12 +199,14 @@ impl FollowerConfig {
     pub fn for_hull(hull: HullModel) -> Self {
         FollowerConfig {
             hull,
-            accel_psd_m2_s3: LINE_SPEED_WANDER_M_PER_S * LINE_SPEED_WANDER_M_PER_S
-                / LINE_WANDER_TIME_S,
-            manoeuvre_accel_psd_m2_s3: TURN_SPEED_CHANGE_M_PER_S * TURN_SPEED_CHANGE_M_PER_S
-                / TURN_TIME_S,
-            quiet_sojourn_s: LINE_TIME_S,
-            manoeuvre_sojourn_s: TURN_TIME_S,
+            uuv_model: ManoeuvreModel {
+                quiet_accel_psd_m2_s3: LINE_SPEED_WANDER_M_PER_S * LINE_SPEED_WANDER_M_PER_S
+                    / LINE_WANDER_TIME_S,
+                manoeuvre_accel_psd_m2_s3: TURN_SPEED_CHANGE_M_PER_S * TURN_SPEED_CHANGE_M_PER_S
+                    / TURN_TIME_S,
+                quiet_sojourn_s: LINE_TIME_S,
+                manoeuvre_sojourn_s: TURN_TIME_S,
+            },
             gnss_velocity_sigma_m_per_s: 0.05,
             gate_chi2: -2.0 * 1e-4f64.ln(),
             initial_speed_sigma_m_per_s: 1.0,
@@ -243,10 +240,19 @@ impl FollowerConfig {
             ("hull.arm_m", h.arm_m),
             ("hull.max_forward_n", h.max_forward_n),
             ("hull.max_reverse_n", h.max_reverse_n),
-            ("accel_psd_m2_s3", self.accel_psd_m2_s3),
-            ("manoeuvre_accel_psd_m2_s3", self.manoeuvre_accel_psd_m2_s3),
-            ("quiet_sojourn_s", self.quiet_sojourn_s),
-            ("manoeuvre_sojourn_s", self.manoeuvre_sojourn_s),
+            (
+                "uuv_model.quiet_accel_psd_m2_s3",
+                self.uuv_model.quiet_accel_psd_m2_s3,
+            ),
+            (
+                "uuv_model.manoeuvre_accel_psd_m2_s3",
+                self.uuv_model.manoeuvre_accel_psd_m2_s3,
+            ),
+            ("uuv_model.quiet_sojourn_s", self.uuv_model.quiet_sojourn_s),
+            (
+                "uuv_model.manoeuvre_sojourn_s",
+                self.uuv_model.manoeuvre_sojourn_s,
+            ),
             ("gate_chi2", self.gate_chi2),
             (
                 "initial_speed_sigma_m_per_s",
@@ -471,12 +477,7 @@ impl Follower {
         config.validate()?;
         Ok(Follower {
             filter: TargetFilter::interacting(
-                ManoeuvreModel {
-                    quiet_accel_psd_m2_s3: config.accel_psd_m2_s3,
-                    manoeuvre_accel_psd_m2_s3: config.manoeuvre_accel_psd_m2_s3,
-                    quiet_sojourn_s: config.quiet_sojourn_s,
-                    manoeuvre_sojourn_s: config.manoeuvre_sojourn_s,
-                },
+                config.uuv_model,
                 config.gate_chi2,
                 config.initial_speed_sigma_m_per_s,
             ),
