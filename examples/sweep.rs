@@ -12,6 +12,9 @@
 //! ```
 //! `--class shallow` keeps only that class's scenarios among the first
 //! `--scenarios` (so the worst 10 are that class's);
+//! `--delays stated|outside` keeps, after the run, only the scenarios whose
+//! echo delays are (or are not) in issue 8 item 2's stated ranges, so the
+//! worst 10 are those of the stated ranges (every table counts the kept ones);
 //! `--seconds` (default 2 = 10 pings) sets each capture's length,
 //! `--threads` rayon's pool size (default: all cores).
 
@@ -139,6 +142,15 @@ fn main() {
             std::process::exit(2);
         }
     }
+    let delays: Option<bool> = match arg::<String>(&args, "--delays").as_deref() {
+        None => None,
+        Some("stated") => Some(true),
+        Some("outside") => Some(false),
+        Some(_) => {
+            eprintln!("sweep: --delays must be stated or outside");
+            std::process::exit(2);
+        }
+    };
     let indices: Vec<u64> = (0..n)
         .filter(|&i| match class.as_deref() {
             Some(c) => CLASSES[(i % CLASSES.len() as u64) as usize].name() == c,
@@ -154,6 +166,9 @@ fn main() {
             std::process::exit(1);
         }
     };
+    if let Some(keep) = delays {
+        rows.retain(|r| stated_delays(&r.1) == keep);
+    }
     println!(
         "{n} scenarios of seed {seed}, {seconds} s each ({:.0} s of capture), in {:.1} s wall\n",
         n as f64 * seconds,
