@@ -16,7 +16,12 @@ const DURATION_S: f64 = 2.9;
 const PINGS: usize = 14;
 const RANGES_M: [f64; 3] = [30.0, 30.21, 30.34];
 const DROPPED_PING: usize = 5;
-const OUTLIER_PING: usize = 7;
+const OUTLIER_PING: usize = 0;
+/// Channel A of the outlier ping 1.5 m later than B and C: a clean but
+/// impossible triple, reported as measured for the triangle check. It is
+/// the first ping: after a ping all three channels agreed on, an arrival
+/// that much later is taken for a later path by the continuity gate and
+/// reported missing (`max_range_rate_m_per_s`).
 const OUTLIER_RHO1_M: f64 = 31.5;
 
 fn bin() -> Command {
@@ -278,7 +283,7 @@ fn depth_check_and_settings_reach_the_core() {
     assert_eq!(rows.iter().filter(|r| r.valid).count(), PINGS - 2);
     // Sound speed scales every range.
     let rows = parse_csv(&stdout(&run(&[p, "--sound-speed", "1530"])));
-    let r = rows[0].rho[0].unwrap();
+    let r = rows[1].rho[0].unwrap();
     assert!((r - RANGES_M[0] * 1530.0 / 1500.0).abs() < 0.03, "{r}");
     // First emission shifted by 0.1 s: the window of "ping 0" starts mid-interval.
     let rows = parse_csv(&stdout(&run(&[p, "--first-emission", "0.1"])));

@@ -63,6 +63,16 @@ fn run_planar(cfg: RangingConfig, x: &[Vec<f32>; 3], chunks: &[usize]) -> Vec<Pi
     recs
 }
 
+/// `cfg` without the later-path gate (`max_range_rate_m_per_s` 0).
+fn unbounded_range_rate(mut cfg: RangingConfig) -> RangingConfig {
+    cfg.detection.max_range_rate_m_per_s = 0.0;
+    cfg
+}
+
+/// Ranges 37.3 m apart from ping to ping (186 m/s: no vehicle), so that
+/// every ping tests a new range; the tests that use them turn the
+/// later-path gate off (`unbounded_range_rate`), which would rightly take
+/// the growing ones for later paths.
 fn truth(k: usize) -> [f64; 3] {
     let base = 20.0 + 37.3 * k as f64;
     [base, base + 0.21, base - 0.137]
@@ -70,10 +80,10 @@ fn truth(k: usize) -> [f64; 3] {
 
 #[test]
 fn ranges_are_accurate_and_missing_pings_are_none() {
-    let cfg = RangingConfig {
+    let cfg = unbounded_range_rate(RangingConfig {
         waveform: Waveform::default().with_ramps(100e-6),
         ..RangingConfig::default()
-    };
+    });
     let ranges: Vec<[f64; 3]> = (0..6).map(truth).collect();
     // SNR 20 dB: A²/2 / σ² = 100.
     let amp = 0.1;
@@ -102,7 +112,7 @@ fn ranges_are_accurate_and_missing_pings_are_none() {
 
 #[test]
 fn chunking_and_formats_do_not_change_the_output() {
-    let cfg = RangingConfig::default();
+    let cfg = unbounded_range_rate(RangingConfig::default());
     let ranges: Vec<[f64; 3]> = (0..3).map(truth).collect();
     let x = capture(&cfg, 0.65, &ranges, 0.3, 0.01, 3);
     let whole = run_planar(cfg, &x, &[usize::MAX]);

@@ -92,6 +92,16 @@ pub struct DetectionConfig {
     /// the channel's last `Good` range (≤ 5 pings back) is decided again in
     /// that band or reported missing, m; 0 disables.
     pub max_jump_m: f64,
+    /// Later-path gate: the fastest a channel's range can grow, m/s (the
+    /// UUV's and the buoy's speed bounds added: issue 8's 2 m/s each). An
+    /// arrival later than the channel's last trusted range (≤ 5 pings
+    /// back) by more than this over the elapsed time, plus the array's
+    /// side (a hydrophone moves by up to it as the buoy turns) and the
+    /// timing slack, is not the direct path (a bottom echo is 3–22 m
+    /// later); it is decided again around the trusted range or reported
+    /// missing. An earlier arrival is never gated (the direct path is the
+    /// first). 0 disables.
+    pub max_range_rate_m_per_s: f64,
     /// Combine the three channels when one misses a ping: inside the band
     /// the detected channels allow, or, when none detected it, around the
     /// first crossing of the channels' summed coarse power, each missing
@@ -134,6 +144,7 @@ impl Default for DetectionConfig {
             array_side_m: crate::geometry::PAPER_SIDE_M,
             consistency_tolerance_m: 0.15,
             max_jump_m: 5.0,
+            max_range_rate_m_per_s: 4.0,
             combine_channels: true,
             combined_threshold_db: 14.5,
             confirm_threshold_db: 8.0,
@@ -189,6 +200,10 @@ impl DetectionConfig {
         }
         if !(self.max_jump_m.is_finite() && self.max_jump_m >= 0.0) {
             return bad("max_jump_m", self.max_jump_m);
+        }
+        let rr = self.max_range_rate_m_per_s;
+        if !(rr.is_finite() && rr >= 0.0) {
+            return bad("max_range_rate_m_per_s", rr);
         }
         let ot = self.onset_threshold_db as f64;
         if !(ot.is_finite() && (3.0..=60.0).contains(&ot)) {

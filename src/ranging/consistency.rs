@@ -191,48 +191,144 @@ pub(crate) fn band_s(rec: &PingRecord, mask: u8, config: &RangingConfig) -> (f64
     (lo, hi)
 }
 
-/// Continuity gate: a `Marginal` arrival more than `max_jump_m` (per ping
-/// elapsed, at most 5 pings back) from the channel's last `Good`/`Clipped`
-/// range is decided again inside that band, or reported missing. A vehicle
-/// does not jump tens of metres between pings; a click or a burst that
-/// passed the shape check near the noise level does. `Good` arrivals are
-/// never gated, so the gate cannot lock onto a wrong track for long.
+/// Most pings back a channel's last trusted range gates its arrival.
+const GATE_PINGS: u64 = 5;
+
+/// Continuity gate, two rules against the channel's last trusted range (at
+/// most `GATE_PINGS` pings back):
+///
+/// - **A later path** (`later_path_allowance_m`): any arrival later than
+///   the channel's last range that another channel agreed with (`agreed`,
+///   any quality: noise does not agree across hydrophones, and the
+///   two-path fits of a direct path and its surface echo are `Marginal`)
+///   by more than the range can grow in the elapsed time is not
+///   the direct path; it is decided again inside the band the track
+///   allows, or reported missing. The direct path is the first: an
+///   earlier arrival is never gated by this rule.
+/// - **A jump**: a `Marginal` arrival more than `max_jump_m` per ping
+///   elapsed from the last `Good`/`Clipped` range (`last_good`) either way is decided again inside that band, or
+///   reported missing. A vehicle does not jump tens of metres between
+///   pings; a click or a burst that passed the shape check near the noise
+///   level does.
+///
+/// Neither rule holds for long: after `GATE_PINGS` pings without a trusted
+/// range the channel's next arrival is taken as it is.
 pub(crate) fn gate(
     rec: &mut PingRecord,
-    last_good: &[Option<(u64, f64)>; CHANNELS],
+    memory: &Trusted,
     config: &RangingConfig,
     redo: &mut impl FnMut(usize, f64, f64) -> Option<ChannelArrival>,
 ) {
     let jump = config.detection.max_jump_m;
-    if jump.is_nan() || jump <= 0.0 {
-        return;
-    }
     let c = config.sound_speed.m_per_s();
-    for (ch, &good) in last_good.iter().enumerate() {
-        let (Some(a), Some((k, r))) = (rec.channels[ch], good) else {
+    let recent = |slot: Option<(u64, f64)>| {
+        slot.and_then(|(k, r)| {
+            let gap = rec.ping.saturating_sub(k);
+            (gap > 0 && gap <= GATE_PINGS).then_some((gap, r))
+        })
+    };
+    let band = |r: f64, allowed: f64| {
+        (
+            rec.emission_s + (r - allowed) / c,
+            rec.emission_s + (r + allowed) / c,
+        )
+    };
+    for ch in 0..CHANNELS {
+        let Some(a) = rec.channels[ch] else { continue };
+        if let Some((gap, r)) = recent(memory.agreed[ch]) {
+            let observed = memory.agreed_rate_m_per_s(ch, config.interval_s);
+            if let Some(allowed) = later_path_allowance_m(config, gap, observed, a.snr_db) {
+                if a.range_m - r > allowed {
+                    let (lo, hi) = band(r, allowed);
+                    rec.channels[ch] = redo(ch, lo, hi);
+                    continue;
+                }
+            }
+        }
+        let Some((gap, r)) = recent(memory.good[ch]) else {
             continue;
         };
-        let gap = rec.ping.saturating_sub(k);
-        if a.quality != ArrivalQuality::Marginal || gap == 0 || gap > 5 {
+        if a.quality != ArrivalQuality::Marginal || jump.is_nan() || jump <= 0.0 {
             continue;
         }
         let allowed = jump * gap as f64;
         if (a.range_m - r).abs() <= allowed {
             continue;
         }
-        let lo = rec.emission_s + (r - allowed) / c;
-        let hi = rec.emission_s + (r + allowed) / c;
+        let (lo, hi) = band(r, allowed);
         rec.channels[ch] = redo(ch, lo, hi);
     }
 }
 
-/// Updates each channel's last trusted range after a record.
-pub(crate) fn remember(rec: &PingRecord, last_good: &mut [Option<(u64, f64)>; CHANNELS]) {
-    for (slot, a) in last_good.iter_mut().zip(rec.channels) {
-        if let Some(a) = a {
-            if a.quality != ArrivalQuality::Marginal {
-                *slot = Some((rec.ping, a.range_m));
+/// Rule "a later path cannot follow the track": the most a channel's
+/// range can have grown in `gap` pings since the last agreed range, m:
+/// `max_range_rate_m_per_s` plus the rate the channel's last two agreed
+/// ranges show (`observed_m_per_s`: a buoy racing after its UUV at 8 m/s
+/// keeps growing ranges at its speed), over the elapsed time; plus the
+/// array's side (a hydrophone moves by up to it as the buoy turns or
+/// tilts) and twice the timing slack of an arrival at `snr_db` (`slack_m`:
+/// this one's and the trusted one's). At the default 4 m/s, a still track
+/// and 0.2 s pings, one ping allows 1.4 m; a bottom echo in issue 8's
+/// stated range arrives 2–15 ms (3–22 m) after the direct path, a surface
+/// echo overlaps it (0.05–0.6 ms) and is the two-path model's. `None`:
+/// the rule is off.
+fn later_path_allowance_m(
+    config: &RangingConfig,
+    gap: u64,
+    observed_m_per_s: f64,
+    snr_db: f32,
+) -> Option<f64> {
+    let rate = config.detection.max_range_rate_m_per_s;
+    (rate > 0.0).then(|| {
+        (rate + observed_m_per_s.abs()) * gap as f64 * config.interval_s
+            + config.detection.array_side_m
+            + 2.0 * slack_m(config, snr_db)
+    })
+}
+
+/// Each channel's last trusted ranges, `(ping, range_m)`, for [`gate`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Trusted {
+    /// The last `Good`/`Clipped` range (the jump rule).
+    pub good: [Option<(u64, f64)>; CHANNELS],
+    /// The last range another channel of the same ping agreed with, within
+    /// the triangle's side plus both timing slacks (the later-path rule).
+    pub agreed: [Option<(u64, f64)>; CHANNELS],
+    /// The agreed range before it.
+    pub agreed_before: [Option<(u64, f64)>; CHANNELS],
+}
+
+impl Trusted {
+    /// The rate channel `ch`'s last two agreed ranges show, m/s (0 without
+    /// two within `GATE_PINGS` pings of each other).
+    fn agreed_rate_m_per_s(&self, ch: usize, interval_s: f64) -> f64 {
+        match (self.agreed_before[ch], self.agreed[ch]) {
+            (Some((k0, r0)), Some((k1, r1))) if k1 > k0 && k1 - k0 <= GATE_PINGS => {
+                (r1 - r0) / ((k1 - k0) as f64 * interval_s)
             }
+            _ => 0.0,
+        }
+    }
+}
+
+/// Updates each channel's last trusted ranges after a record.
+pub(crate) fn remember(rec: &PingRecord, config: &RangingConfig, memory: &mut Trusted) {
+    let base_m = config.detection.array_side_m + config.detection.consistency_tolerance_m;
+    for ch in 0..CHANNELS {
+        let Some(a) = rec.channels[ch] else { continue };
+        if a.quality != ArrivalQuality::Marginal {
+            memory.good[ch] = Some((rec.ping, a.range_m));
+        }
+        let agreed = rec.channels.iter().enumerate().any(|(j, b)| {
+            b.is_some_and(|b| {
+                j != ch
+                    && (a.range_m - b.range_m).abs()
+                        <= base_m + slack_m(config, a.snr_db) + slack_m(config, b.snr_db)
+            })
+        });
+        if agreed {
+            memory.agreed_before[ch] = memory.agreed[ch];
+            memory.agreed[ch] = Some((rec.ping, a.range_m));
         }
     }
 }
@@ -358,7 +454,10 @@ mod tests {
     fn marginal_jumps_are_gated_good_ones_are_not() {
         use ArrivalQuality::*;
         let cfg = RangingConfig::default();
-        let last = [Some((4, 80.0)), Some((4, 80.0)), Some((4, 80.0))];
+        let last = Trusted {
+            good: [Some((4, 80.0)), Some((4, 80.0)), Some((4, 80.0))],
+            ..Trusted::default()
+        };
         let mut rec = PingRecord {
             ping: 5,
             emission_s: 1.0,
@@ -376,8 +475,105 @@ mod tests {
         assert_eq!(asked, vec![0]);
         assert_eq!(rec.channels[0], None);
         assert!(rec.channels[1].is_some() && rec.channels[2].is_some());
-        let mut memory = [None; CHANNELS];
-        remember(&rec, &mut memory);
-        assert_eq!(memory, [None, Some((5, 60.0)), None]);
+        let mut memory = Trusted::default();
+        remember(&rec, &cfg, &mut memory);
+        assert_eq!(memory.good, [None, Some((5, 60.0)), None]);
+        // Channel A is gone; B (60 m) and C (81 m) do not agree.
+        assert_eq!(memory.agreed, [None; CHANNELS]);
+    }
+
+    #[test]
+    fn a_later_path_after_an_agreed_range_is_decided_again_near_it() {
+        use ArrivalQuality::*;
+        let cfg = RangingConfig::default();
+        // One ping ago all three channels agreed at 22 m; now all three are
+        // 3.4 m later (a bottom echo 2.3 ms behind the direct path), Good.
+        let prev = PingRecord {
+            ping: 4,
+            emission_s: 0.8,
+            channels: [
+                arrival(22.0, Marginal),
+                arrival(22.3, Marginal),
+                arrival(21.9, Marginal),
+            ],
+        };
+        let mut memory = Trusted::default();
+        remember(&prev, &cfg, &mut memory);
+        assert_eq!(memory.good, [None; CHANNELS], "Marginal: not Good");
+        assert_eq!(memory.agreed[1], Some((4, 22.3)));
+        let later = |r: f64| PingRecord {
+            ping: 5,
+            emission_s: 1.0,
+            channels: [
+                arrival(r, Good),
+                arrival(r + 0.3, Good),
+                arrival(r - 0.1, Good),
+            ],
+        };
+        let mut rec = later(25.4);
+        let mut asked = vec![];
+        gate(&mut rec, &memory, &cfg, &mut |ch, lo, hi| {
+            asked.push((ch, lo, hi));
+            (ch == 0).then(|| arrival(22.1, Marginal)).flatten()
+        });
+        assert_eq!(asked.iter().map(|a| a.0).collect::<Vec<_>>(), vec![0, 1, 2]);
+        // The band: the agreed range ± 4 m/s × 0.2 s + the side (0.6 m) +
+        // twice the 20 dB slack.
+        let allowed = 0.8 + 0.6 + 2.0 * slack_m(&cfg, 20.0);
+        let (_, lo, hi) = asked[0];
+        assert!(((hi - 1.0) * 1500.0 - (22.0 + allowed)).abs() < 1e-9);
+        assert!(((lo - 1.0) * 1500.0 - (22.0 - allowed)).abs() < 1e-9);
+        // Found near the track on A; B and C have nothing there: missing,
+        // not the later path.
+        assert_eq!(rec.channels[0].map(|a| a.range_m), Some(22.1));
+        assert_eq!((rec.channels[1], rec.channels[2]), (None, None));
+        // Within the allowance (1.2 m later in one ping: 6 m/s with the
+        // hydrophone's turn), or earlier by any amount: left alone.
+        for r in [23.2, 10.0] {
+            let mut ok = later(r);
+            let before = ok;
+            gate(&mut ok, &memory, &cfg, &mut |_, _, _| {
+                unreachable!("not gated")
+            });
+            assert_eq!(ok, before);
+        }
+        // Five pings on, the allowance has grown (4.6 m): 3.4 m passes; six
+        // pings on, the agreed range has expired.
+        for ping in [9, 10] {
+            let mut old = later(25.4);
+            old.ping = ping;
+            let before = old;
+            gate(&mut old, &memory, &cfg, &mut |_, _, _| {
+                unreachable!("not gated")
+            });
+            assert_eq!(old, before);
+        }
+        // A buoy racing away at 8 m/s: two agreed ranges 1.6 m apart make
+        // the next 1.6 m (and a bit) allowed, but not 1.6 m + a bottom echo.
+        let mut racing = Trusted::default();
+        for (ping, r) in [(3, 20.4), (4, 22.0)] {
+            let mut seen = later(r);
+            seen.ping = ping;
+            seen.channels = [arrival(r, Marginal); 3];
+            remember(&seen, &cfg, &mut racing);
+        }
+        assert!((racing.agreed_rate_m_per_s(0, 0.2) - 8.0).abs() < 1e-9);
+        let mut fast = later(23.6);
+        fast.channels = [arrival(23.6, Good); 3];
+        let before = fast;
+        gate(&mut fast, &racing, &cfg, &mut |_, _, _| {
+            unreachable!("its pace")
+        });
+        assert_eq!(fast, before);
+        let mut echo = later(23.6 + 3.4);
+        gate(&mut echo, &racing, &cfg, &mut |_, _, _| None);
+        assert_eq!(echo.detected_count(), 0);
+        // Off at a rate of 0.
+        let mut off = cfg;
+        off.detection.max_range_rate_m_per_s = 0.0;
+        let mut rec = later(25.4);
+        let before = rec;
+        gate(&mut rec, &memory, &off, &mut |_, _, _| unreachable!("off"));
+        assert_eq!(rec, before);
     }
 }

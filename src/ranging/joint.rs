@@ -29,8 +29,8 @@ use super::record::{ChannelArrival, PingRecord, CHANNELS};
 pub(crate) struct Memory {
     /// Each channel's arrival in the previous window (late-echo guard).
     pub prev_arrival_s: [Option<f64>; CHANNELS],
-    /// Each channel's last trusted `(ping, range_m)` (continuity gate).
-    pub last_good: [Option<(u64, f64)>; CHANNELS],
+    /// Each channel's last trusted ranges (continuity gate).
+    pub trusted: consistency::Trusted,
     /// The range track of the gate (`gate`).
     pub track: Track,
     /// Windows decided inside a track gate so far.
@@ -71,13 +71,10 @@ pub(crate) fn decide_ping(
         combiner.complete(&mut rec, decider, views, w, &prev, config);
         combiner.vet(&mut rec, decider);
     }
-    consistency::gate(
-        &mut rec,
-        &memory.last_good,
-        config,
-        &mut |ch, lo_s, hi_s| plain(decider, &views[ch], w, prev[ch], lo_s, hi_s),
-    );
-    consistency::remember(&rec, &mut memory.last_good);
+    consistency::gate(&mut rec, &memory.trusted, config, &mut |ch, lo_s, hi_s| {
+        plain(decider, &views[ch], w, prev[ch], lo_s, hi_s)
+    });
+    consistency::remember(&rec, config, &mut memory.trusted);
     for (p, a) in memory.prev_arrival_s.iter_mut().zip(rec.channels) {
         *p = a.map(|a| a.arrival_s);
     }

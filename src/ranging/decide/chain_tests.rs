@@ -291,3 +291,42 @@ fn a_late_echo_of_the_previous_ping_is_no_candidate() {
     assert_eq!(d.decide(&v, &w, Some(prev), None), None);
     assert_eq!(d.trace().candidates, 0);
 }
+
+#[test]
+fn a_direct_path_its_echo_nearly_cancels_keeps_its_edges() {
+    // The rectangular tone and its inverted surface echo one carrier
+    // period (4.06 samples at 40 kHz) later: the middle cancels to 10 %,
+    // the two 4-sample edges stay at full amplitude. The single path's
+    // refit masks those edges as outliers of ITS model; the two-path
+    // hypothesis must see them again (sweep seed 1 index 1661: before, the
+    // bottom echo 6 m late was reported on most pings; here 3 of 8 seeds
+    // found the direct path).
+    let wf = Waveform::default();
+    let config = RangingConfig {
+        waveform: wf,
+        ..RangingConfig::default()
+    };
+    let w = window_for(&config, 1);
+    let t0 = w.n0 as f64 + START;
+    let truth_m = 1500.0 * (t0 / FS - w.emission_s);
+    let mut good = 0;
+    let mut seen = vec![];
+    for seed in 1..=8u64 {
+        let event = Event::Echo {
+            snr_db: 17.8,
+            gain: -0.957,
+            delay: 4.06,
+        };
+        let (got, trace) = decide_alone(&config, &render(event, &wf, t0, seed));
+        let err = got.map(|a| a.range_m - truth_m);
+        // The rectangle's sample grid: ±1 sample is 3.75 cm.
+        if err.is_some_and(|e| e.abs() <= 0.0375)
+            && trace.decided_by == Some(Hypothesis::DirectAndEcho)
+        {
+            good += 1;
+        }
+        seen.push((seed, err, trace.decided_by));
+    }
+    // Measured 7 of 8: seed 3 accepts a single path 0.59 m early (open).
+    assert!(good >= 7, "{seen:?}");
+}

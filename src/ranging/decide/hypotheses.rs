@@ -73,7 +73,17 @@ impl Decider {
         if !self.p.two_path || mode.pointed() {
             return None;
         }
-        // 2. Direct path overlapped by an echo.
+        // 2. Direct path overlapped by an echo, fitted on the samples as
+        // loaded (with the impulse mask only): the single path's refit left
+        // out the samples far off ITS model (`mask_outliers`), and the
+        // uncancelled edges of a direct path its inverted echo nearly
+        // cancels are such samples (sweep seed 1 index 1661: a 4-sample
+        // overlap at 40 kHz, both edges masked, no fit explained the rest
+        // and the bottom echo 6 m late was reported).
+        self.s.load(v, base, end, self.p.clip);
+        let impulses = self
+            .s
+            .mask_impulses(core_a, core_b, sigma, a_coarse, self.p.outlier_k);
         let (lo, hi) = sp.onset_search(cq);
         self.two_path_from_onsets(
             base,
