@@ -666,10 +666,12 @@ const KNOWN_MISSES: &[(&str, &str)] = &[
     // ship noise inflated the raw-sample variance that also hid 1 harbour
     // ping in 3; with it and the filtered samples' own variance as the
     // noise level 6 and 15; with the white level (`View::white_noise_scale`)
-    // 4 and 2 (docs/ranging.md, "Harbour noise").
+    // 4 and 2 (docs/ranging.md, "Harbour noise"); session 7 (the two-path
+    // hypothesis on the samples as loaded, not the single path's outlier
+    // mask) 2 and 2.
     (
         "stress noise only harbour rect:",
-        "4 invented fixes in 1000 windows",
+        "2 invented fixes in 1000 windows",
     ),
     (
         "stress noise only harbour ramped:",
@@ -898,14 +900,16 @@ fn geometric_paths(
 
 /// The stress generator draws a new geometry for every ping (the vehicle
 /// "jumps" by up to 280 m between pings), which the core's continuity gate
-/// (`max_jump_m`) exists to reject: these rows run with the gate off, so
-/// they measure the per-ping detector alone.
+/// (`max_jump_m`, and the later-path rule `max_range_rate_m_per_s`) exists
+/// to reject: these rows run with both off, so they measure the per-ping
+/// detector alone.
 fn stress_config(wf: Waveform) -> RangingConfig {
     let mut cfg = RangingConfig {
         waveform: wf,
         ..RangingConfig::default()
     };
     cfg.detection.max_jump_m = 0.0;
+    cfg.detection.max_range_rate_m_per_s = 0.0;
     cfg.detection.combine_channels = std::env::var_os("NO_COMBINE").is_none();
     cfg
 }
