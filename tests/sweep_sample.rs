@@ -65,9 +65,10 @@ const OPEN: Levels = Levels {
     max_max_m: 0.205,
     max_rmse_over_crb: 1.30,
 };
-/// Shallow water. Measured: detection 92.49 %, 0 false, p95 9.68 cm, max
-/// 47.85 cm, RMSE/CRB 1.83 (99.3 % and p95 8.62 cm on the 24 draws whose
-/// echo delays lie in the stated ranges, `examples/sweep.rs`).
+/// Shallow water. Measured: detection 92.24 % (92.49 % before session 7's
+/// later-path rule), 0 false, p95 9.68 cm, max 47.85 cm, RMSE/CRB 1.83
+/// (99.5 % and p95 8.62 cm on the 24 draws whose echo delays lie in the
+/// issue's stated ranges, `examples/sweep.rs`).
 const SHALLOW: Levels = Levels {
     min_detection: 0.904,
     max_false_fixes: 3,
@@ -75,26 +76,30 @@ const SHALLOW: Levels = Levels {
     max_max_m: 0.60,
     max_rmse_over_crb: 2.29,
 };
-/// Overhead. Measured: detection 99.07 %, 3 false, p95 6.91 cm, max
-/// 1.72 m, RMSE/CRB 2.64.
+/// Overhead. Measured: detection 98.97 %, 2 false, p95 6.89 cm, max
+/// 1.72 m, RMSE/CRB 2.17 (session 7's later-path rule and two-path
+/// hypothesis on the unmasked samples; before: 99.07 %, 3 false, p95
+/// 6.91 cm, RMSE/CRB 2.64).
 const OVERHEAD: Levels = Levels {
     min_detection: 0.970,
-    max_false_fixes: 6,
+    max_false_fixes: 4,
     max_p95_m: 0.0864,
     max_max_m: 2.16,
-    max_rmse_over_crb: 3.30,
+    max_rmse_over_crb: 2.72,
 };
-/// Harbour. Measured: detection 98.85 % (1204 fixes), 9 false, p95
-/// 9.87 cm, max 7.77 m, RMSE/CRB 16.0, 0 invented, with the in-band front
-/// end (`ranging::front_end`) and the white noise level in its windows
-/// (before that level: 98.60 %, 12 false, p95 8.47 cm, max 9.49 m; before
-/// the front end 67.98 %, 44 false, p95 2.14 m, max 19.68 m, RMSE/CRB 261).
+/// Harbour. Measured: detection 98.36 % (1199 fixes), 5 false, p95
+/// 9.75 cm, max 7.74 m, RMSE/CRB 11.4, 0 invented, with session 7's
+/// later-path rule (before it: 98.85 %, 9 false, p95 9.87 cm, max 7.77 m,
+/// RMSE/CRB 16.0), the in-band front end (`ranging::front_end`) and the
+/// white noise level in its windows (before that level: 98.60 %, 12 false,
+/// p95 8.47 cm, max 9.49 m; before the front end 67.98 %, 44 false, p95
+/// 2.14 m, max 19.68 m, RMSE/CRB 261).
 const HARBOUR: Levels = Levels {
     min_detection: 0.969,
-    max_false_fixes: 12,
+    max_false_fixes: 7,
     max_p95_m: 0.123,
     max_max_m: 9.7,
-    max_rmse_over_crb: 20.0,
+    max_rmse_over_crb: 14.3,
 };
 /// Clipped (1–4× full scale, int16). Measured: detection 100.00 %, 0 false,
 /// p95 2.97 cm, max 12.68 cm, RMSE/CRB (censored-data bound) 1.40.
