@@ -235,7 +235,7 @@ pub(crate) fn gate(
     };
     for ch in 0..CHANNELS {
         let Some(a) = rec.channels[ch] else { continue };
-        if let Some((gap, r)) = recent(memory.agreed[ch]) {
+        if let Some((gap, r)) = recent(memory.agreed[ch]).filter(|_| memory.on_track(ch, config)) {
             let observed = memory.agreed_rate_m_per_s(ch, config.interval_s);
             if let Some(allowed) = later_path_allowance_m(config, gap, observed, a.snr_db) {
                 if a.range_m - r > allowed {
@@ -299,6 +299,23 @@ pub(crate) struct Trusted {
 }
 
 impl Trusted {
+    /// Whether channel `ch`'s last agreed range continues the one before
+    /// it: within `GATE_PINGS` pings, no farther from it than the range can
+    /// move in that time (`later_path_allowance_m` on a still track).
+    /// Two channels can agree on a click (a plane wave from any direction
+    /// crosses the array within its side); two clicks on one track of
+    /// consecutive pings are as unlikely as the ranges of a true track are
+    /// likely to continue. A lone agreed range gates nothing.
+    fn on_track(&self, ch: usize, config: &RangingConfig) -> bool {
+        match (self.agreed_before[ch], self.agreed[ch]) {
+            (Some((k0, r0)), Some((k1, r1))) if k1 > k0 && k1 - k0 <= GATE_PINGS => {
+                later_path_allowance_m(config, k1 - k0, 0.0, f32::INFINITY)
+                    .is_some_and(|allowed| (r1 - r0).abs() <= allowed)
+            }
+            _ => false,
+        }
+    }
+
     /// The rate channel `ch`'s last two agreed ranges show, m/s (0 without
     /// two within `GATE_PINGS` pings of each other).
     fn agreed_rate_m_per_s(&self, ch: usize, interval_s: f64) -> f64 {
@@ -486,19 +503,32 @@ mod tests {
     fn a_later_path_after_an_agreed_range_is_decided_again_near_it() {
         use ArrivalQuality::*;
         let cfg = RangingConfig::default();
-        // One ping ago all three channels agreed at 22 m; now all three are
-        // 3.4 m later (a bottom echo 2.3 ms behind the direct path), Good.
-        let prev = PingRecord {
-            ping: 4,
-            emission_s: 0.8,
-            channels: [
-                arrival(22.0, Marginal),
-                arrival(22.3, Marginal),
-                arrival(21.9, Marginal),
-            ],
-        };
+        // Two pings ago and one ping ago all three channels agreed at
+        // 22 m; now all three are 3.4 m later (a bottom echo 2.3 ms behind
+        // the direct path), Good.
         let mut memory = Trusted::default();
-        remember(&prev, &cfg, &mut memory);
+        for ping in [3, 4] {
+            let prev = PingRecord {
+                ping,
+                emission_s: 0.8,
+                channels: [
+                    arrival(22.0, Marginal),
+                    arrival(22.3, Marginal),
+                    arrival(21.9, Marginal),
+                ],
+            };
+            remember(&prev, &cfg, &mut memory);
+            if ping == 3 {
+                // A lone agreed range (it could be a click two channels
+                // heard) gates nothing.
+                let mut rec = prev;
+                rec.ping = 4;
+                rec.channels = [arrival(25.4, Good); 3];
+                let before = rec;
+                gate(&mut rec, &memory, &cfg, &mut |_, _, _| unreachable!("lone"));
+                assert_eq!(rec, before);
+            }
+        }
         assert_eq!(memory.good, [None; CHANNELS], "Marginal: not Good");
         assert_eq!(memory.agreed[1], Some((4, 22.3)));
         let later = |r: f64| PingRecord {
@@ -548,16 +578,16 @@ mod tests {
             });
             assert_eq!(old, before);
         }
-        // A buoy racing away at 8 m/s: two agreed ranges 1.6 m apart make
-        // the next 1.6 m (and a bit) allowed, but not 1.6 m + a bottom echo.
+        // A buoy racing away at 6 m/s: two agreed ranges 1.2 m apart make
+        // the next 1.6 m allowed, but not 1.2 m + a bottom echo.
         let mut racing = Trusted::default();
-        for (ping, r) in [(3, 20.4), (4, 22.0)] {
+        for (ping, r) in [(3, 20.8), (4, 22.0)] {
             let mut seen = later(r);
             seen.ping = ping;
             seen.channels = [arrival(r, Marginal); 3];
             remember(&seen, &cfg, &mut racing);
         }
-        assert!((racing.agreed_rate_m_per_s(0, 0.2) - 8.0).abs() < 1e-9);
+        assert!((racing.agreed_rate_m_per_s(0, 0.2) - 6.0).abs() < 1e-9);
         let mut fast = later(23.6);
         fast.channels = [arrival(23.6, Good); 3];
         let before = fast;
@@ -565,9 +595,24 @@ mod tests {
             unreachable!("its pace")
         });
         assert_eq!(fast, before);
-        let mut echo = later(23.6 + 3.4);
+        let mut echo = later(23.2 + 3.4);
         gate(&mut echo, &racing, &cfg, &mut |_, _, _| None);
         assert_eq!(echo.detected_count(), 0);
+        // Two agreed ranges 1.6 m apart in one ping (8 m/s, or a click):
+        // not a track this rule trusts.
+        let mut jumpy = Trusted::default();
+        for (ping, r) in [(3, 20.4), (4, 22.0)] {
+            let mut seen = later(r);
+            seen.ping = ping;
+            seen.channels = [arrival(r, Marginal); 3];
+            remember(&seen, &cfg, &mut jumpy);
+        }
+        let mut rec = later(25.4);
+        let before = rec;
+        gate(&mut rec, &jumpy, &cfg, &mut |_, _, _| {
+            unreachable!("no track")
+        });
+        assert_eq!(rec, before);
         // Off at a rate of 0.
         let mut off = cfg;
         off.detection.max_range_rate_m_per_s = 0.0;
