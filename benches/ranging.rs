@@ -124,8 +124,7 @@ fn bench(c: &mut Criterion) {
                 core.reset();
                 let mut n = 0;
                 for chunk in inter16.chunks(3 * 4096) {
-                    core.push_interleaved_i16(chunk, &mut |r| n += r.detected_count())
-                        .unwrap();
+                    core.push_interleaved_i16(chunk, &mut |r| n += r.detected_count());
                 }
                 black_box(n)
             })

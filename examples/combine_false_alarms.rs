@@ -61,8 +61,7 @@ fn main() {
                     let d = r.detected_count();
                     fixes += d;
                     with_fix += usize::from(d > 0);
-                })
-                .expect("push");
+                });
                 done += n;
             }
             let rate = if with_fix == 0 {

@@ -86,11 +86,11 @@ fn count_allocs(cfg: RangingConfig) -> u64 {
             detected += r.detected_count();
         };
         for chunk in x.chunks(1 + 3 * 997) {
-            core.push_interleaved_f32(chunk, &mut sink).unwrap();
+            core.push_interleaved_f32(chunk, &mut sink);
         }
         core.reset();
         for chunk in xi.chunks(5) {
-            core.push_interleaved_i16(chunk, &mut sink).unwrap();
+            core.push_interleaved_i16(chunk, &mut sink);
         }
         core.reset();
         core.push_planar_f32(&planar[0], &planar[1], &planar[2], &mut sink)

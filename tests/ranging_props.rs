@@ -32,8 +32,7 @@ fn run(cfg: RangingConfig, x: &[f32], chunks: &[usize]) -> Vec<PingRecord> {
     let mut c = 0;
     while i < x.len() {
         let len = chunks[c % chunks.len()].max(1).min(x.len() - i);
-        core.push_interleaved_f32(&x[i..i + len], &mut |r| out.push(*r))
-            .unwrap();
+        core.push_interleaved_f32(&x[i..i + len], &mut |r| out.push(*r));
         i += len;
         c += 1;
     }
@@ -62,11 +61,11 @@ proptest! {
         let mut core = RangingCore::new(cfg).unwrap();
         let mut a = vec![];
         for c in x.chunks(split) {
-            core.push_interleaved_i16(c, &mut |r| a.push(*r)).unwrap();
+            core.push_interleaved_i16(c, &mut |r| a.push(*r));
         }
         let mut core = RangingCore::new(cfg).unwrap();
         let mut b = vec![];
-        core.push_interleaved_i16(&x, &mut |r| b.push(*r)).unwrap();
+        core.push_interleaved_i16(&x, &mut |r| b.push(*r));
         prop_assert_eq!(a, b);
     }
 }

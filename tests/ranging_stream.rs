@@ -127,8 +127,7 @@ fn chunking_and_formats_do_not_change_the_output() {
     let mut core = RangingCore::new(cfg).unwrap();
     let mut recs = vec![];
     for chunk in inter.chunks(1001) {
-        core.push_interleaved_f32(chunk, &mut |r| recs.push(*r))
-            .unwrap();
+        core.push_interleaved_f32(chunk, &mut |r| recs.push(*r));
     }
     assert_eq!(recs, whole);
     // Oracle.
@@ -143,8 +142,7 @@ fn chunking_and_formats_do_not_change_the_output() {
     // Reset gives the same again.
     core.reset();
     let mut again = vec![];
-    core.push_interleaved_f32(&inter, &mut |r| again.push(*r))
-        .unwrap();
+    core.push_interleaved_f32(&inter, &mut |r| again.push(*r));
     assert_eq!(again, whole);
 }
 
@@ -175,8 +173,7 @@ fn i16_matches_f32_of_the_same_values() {
     let mut core = RangingCore::new(cfg).unwrap();
     let mut got2 = vec![];
     for c in inter.chunks(5) {
-        core.push_interleaved_i16(c, &mut |r| got2.push(*r))
-            .unwrap();
+        core.push_interleaved_i16(c, &mut |r| got2.push(*r));
     }
     assert_eq!(got2, want);
 }

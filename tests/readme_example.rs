@@ -39,8 +39,8 @@ fn readme_library_example_on_a_fixture() -> Result<(), Box<dyn std::error::Error
             }
         };
         match block {
-            Block::I16(s) => core.push_interleaved_i16(s, &mut sink)?,
-            Block::F32(s) => core.push_interleaved_f32(s, &mut sink)?,
+            Block::I16(s) => core.push_interleaved_i16(s, &mut sink),
+            Block::F32(s) => core.push_interleaved_f32(s, &mut sink),
         }
     }
 

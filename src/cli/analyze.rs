@@ -522,22 +522,17 @@ fn analyze(s: &Settings) -> CliResult {
                 Ok(())
             });
             let mut frames = 0u64;
-            let mut core_result = Ok(());
             while let Ok(buf) = full_rx.recv() {
-                let pushed = match &buf {
+                match &buf {
                     Samples::I16(v) => core.push_interleaved_i16(v, &mut sink),
                     Samples::F32(v) => core.push_interleaved_f32(v, &mut sink),
-                };
+                }
                 frames += match &buf {
                     Samples::I16(v) => v.len(),
                     Samples::F32(v) => v.len(),
                 } as u64
                     / 3;
                 progress.set(frames);
-                if let Err(e) = pushed {
-                    core_result = Err(in_err(&e));
-                    break;
-                }
                 if write_failed.get() {
                     break;
                 }
@@ -548,7 +543,6 @@ fn analyze(s: &Settings) -> CliResult {
             let decoded = decoder
                 .join()
                 .map_err(|_| CliError::new(format!("{name}: the reader thread failed")))?;
-            core_result?;
             decoded.map_err(|e| in_err(&e))
         });
         result?;
@@ -560,7 +554,6 @@ fn analyze(s: &Settings) -> CliResult {
                 Block::I16(v) => core.push_interleaved_i16(v, &mut sink),
                 Block::F32(v) => core.push_interleaved_f32(v, &mut sink),
             }
-            .map_err(|e| in_err(&e))?;
             progress.set(reader.frames_read());
             if write_failed.get() {
                 break;
@@ -618,7 +611,6 @@ fn learn_envelope(
             Block::I16(v) => core.push_interleaved_i16(v, &mut count),
             Block::F32(v) => core.push_interleaved_f32(v, &mut count),
         }
-        .map_err(|e| e.to_string())?;
     }
     Ok(match core.shape_so_far() {
         Some(e) => {

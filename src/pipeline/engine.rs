@@ -339,8 +339,7 @@ impl Pipeline {
         for chunk in samples.chunks(CHUNK_FRAMES * 3) {
             self.make_room(sink);
             let pending = &mut self.pending;
-            let _ = self
-                .core
+            self.core
                 .push_interleaved_i16(chunk, &mut |r| queue(pending, r));
             self.resolve(sink);
         }
@@ -351,8 +350,7 @@ impl Pipeline {
         for chunk in samples.chunks(CHUNK_FRAMES * 3) {
             self.make_room(sink);
             let pending = &mut self.pending;
-            let _ = self
-                .core
+            self.core
                 .push_interleaved_f32(chunk, &mut |r| queue(pending, r));
             self.resolve(sink);
         }

@@ -374,27 +374,19 @@ impl RangingCore {
     }
 
     /// Interleaved f32 A,B,C,A,B,C…; any length (a partial frame is carried
-    /// to the next call). Never fails: every length and every sample value
-    /// is accepted (the `Result` matches the planar pushes, which reject
-    /// channels of unequal length).
-    pub fn push_interleaved_f32(
-        &mut self,
-        samples: &[f32],
-        sink: &mut impl FnMut(&PingRecord),
-    ) -> Result<(), RangingError> {
+    /// to the next call). Nothing to fail: every length and every sample
+    /// value is accepted (NaN, ±inf and |x| > 10⁶ are sanitized and counted
+    /// as clipped), unlike the planar pushes, which reject channels of
+    /// unequal length.
+    pub fn push_interleaved_f32(&mut self, samples: &[f32], sink: &mut impl FnMut(&PingRecord)) {
         self.push_interleaved(samples, sink, sanitize);
-        Ok(())
     }
 
     /// Interleaved i16 A,B,C,A,B,C…; any length (a partial frame is carried
-    /// to the next call). Never fails (see [`RangingCore::push_interleaved_f32`]).
-    pub fn push_interleaved_i16(
-        &mut self,
-        samples: &[i16],
-        sink: &mut impl FnMut(&PingRecord),
-    ) -> Result<(), RangingError> {
+    /// to the next call). Nothing to fail (see
+    /// [`RangingCore::push_interleaved_f32`]).
+    pub fn push_interleaved_i16(&mut self, samples: &[i16], sink: &mut impl FnMut(&PingRecord)) {
         self.push_interleaved(samples, sink, from_i16);
-        Ok(())
     }
 
     fn push_interleaved<T: Copy>(
