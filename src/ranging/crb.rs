@@ -304,14 +304,35 @@ fn normal_pdf(z: f64) -> f64 {
     (-0.5 * z * z).exp() / (2.0 * PI).sqrt()
 }
 
-fn normal_cdf(z: f64) -> f64 {
+pub(crate) fn normal_cdf(z: f64) -> f64 {
     0.5 * erfc(-z / core::f64::consts::SQRT_2)
 }
 
 /// Complementary error function, relative error < 1.2·10⁻⁷ (the Chebyshev
 /// fit of Numerical Recipes' `erfcc`); plenty for a bound.
-fn erfc(x: f64) -> f64 {
-    let z = x.abs();
+pub(crate) fn erfc(x: f64) -> f64 {
+    let (t, poly) = erfc_parts(x.abs());
+    let r = t * poly.exp();
+    if x >= 0.0 {
+        r
+    } else {
+        2.0 - r
+    }
+}
+
+/// `ln erfc(x)` for `x ≥ 0` without underflow (the logarithm of [`erfc`]'s
+/// form `t·e^{poly}` taken term by term: finite far into the tail, where
+/// `erfc` itself underflows to 0); `ln erfc(x)` of [`erfc`] for `x < 0`.
+pub(crate) fn ln_erfc(x: f64) -> f64 {
+    if x < 0.0 {
+        return erfc(x).ln();
+    }
+    let (t, poly) = erfc_parts(x);
+    t.ln() + poly
+}
+
+/// `t = 1/(1 + z/2)` and the exponent of the Chebyshev fit at `z ≥ 0`.
+fn erfc_parts(z: f64) -> (f64, f64) {
     let t = 1.0 / (1.0 + 0.5 * z);
     let poly = -z * z - 1.265_512_23
         + t * (1.000_023_68
@@ -321,12 +342,7 @@ fn erfc(x: f64) -> f64 {
                         + t * (0.278_868_07
                             + t * (-1.135_203_98
                                 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let r = t * poly.exp();
-    if x >= 0.0 {
-        r
-    } else {
-        2.0 - r
-    }
+    (t, poly)
 }
 
 #[cfg(test)]

@@ -15,6 +15,7 @@
 //! why). [`crb`] gives the Cramér–Rao bound of the arrival time and
 //! [`naive`] the slow oracle the streaming core is tested against.
 
+mod censored;
 mod coarse;
 mod combine;
 pub mod config;

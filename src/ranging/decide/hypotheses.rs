@@ -5,6 +5,7 @@
 use super::rules::*;
 use super::spans::{SINGLE_REFINE_SAMPLES, SMOOTH_REFINE_SAMPLES, TWO_PATH_CUT_SLACK};
 use super::{Accepted, Decider, Mode, TwoPathMiss, View};
+use crate::ranging::censored::censored_delay;
 use crate::ranging::fit::{lsq, refine, wrap_pi, LsFit};
 
 impl Decider {
@@ -221,7 +222,22 @@ impl Decider {
         });
         match verdict {
             Ok(()) => Some(Accepted {
-                tau: (base + a as i64) as f64 + tau,
+                // Saturated samples: the censored-data ML delay (`censored`).
+                tau: (base + a as i64) as f64
+                    + if clipped {
+                        let (y, w) = (&self.s.y[a..b], &self.s.w[a..b]);
+                        censored_delay(
+                            &self.pulse.model,
+                            y,
+                            w,
+                            self.p.clip as f64,
+                            sigma2,
+                            tau,
+                            &fit,
+                        )
+                    } else {
+                        tau
+                    },
                 fit,
                 clipped,
                 marginal: impulses || refit,
