@@ -96,14 +96,18 @@ const HARBOUR: Levels = Levels {
     max_max_m: 9.7,
     max_rmse_over_crb: 20.0,
 };
-/// Clipped (1–4× full scale, int16). Measured: detection 100.00 %, 0 false,
-/// p95 2.97 cm, max 12.68 cm, RMSE/CRB (censored-data bound) 1.40.
+/// Clipped (1–4× full scale, int16). Measured with the censored-data ML
+/// delay (`ranging::censored`, session 7): detection 100.00 %, 0 false, p95
+/// 2.61 cm, max 12.68 cm (a rectangular tone, which the censored fit leaves
+/// alone), RMSE/CRB (censored-data bound) 1.05; before it p95 2.97 cm,
+/// RMSE/CRB 1.40. The ratio is asserted at the issue's goal, 1.2 (14 %
+/// above the measured 1.05).
 const CLIPPED: Levels = Levels {
     min_detection: 0.98,
     max_false_fixes: 3,
-    max_p95_m: 0.0371,
+    max_p95_m: 0.0327,
     max_max_m: 0.159,
-    max_rmse_over_crb: 1.75,
+    max_rmse_over_crb: 1.20,
 };
 
 /// Issue 8: items 7 (open: RMSE ≤ 1.5× CRB from 6 dB), 2 (shallow: no

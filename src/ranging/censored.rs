@@ -172,6 +172,21 @@ fn mean_and_gradient(
     ab[0] * u + ab[1] * v + t.iter().zip(nuisance).map(|(t, c)| t * c).sum::<f64>()
 }
 
+/// The model mean at region index `m` ([`mean_and_gradient`]'s, without
+/// the gradient).
+fn mean(
+    model: &PulseModel,
+    m: usize,
+    len: usize,
+    tau: f64,
+    ab: [f64; 2],
+    nuisance: &[f64; TREND_TERMS],
+) -> f64 {
+    let (u, v) = model.uv(m as f64 - tau);
+    let t = trend(m, len);
+    ab[0] * u + ab[1] * v + t.iter().zip(nuisance).map(|(t, c)| t * c).sum::<f64>()
+}
+
 /// The censored log-likelihood of `data` at `(tau, a, b, nuisance)`.
 fn log_likelihood(
     model: &PulseModel,
@@ -182,12 +197,11 @@ fn log_likelihood(
 ) -> f64 {
     let len = data.y.len();
     let mut ll = 0.0;
-    let mut g = [0.0; PARAMS];
     for m in 0..len.min(data.w.len()) {
         if data.w[m] == 0.0 {
             continue;
         }
-        let mu = mean_and_gradient(model, m, len, tau, ab, nuisance, &mut g);
+        let mu = mean(model, m, len, tau, ab, nuisance);
         ll += data.w[m] * sample_terms(data.obs(m), data.y[m], mu, data.sigma).0;
     }
     ll
