@@ -60,11 +60,12 @@ pub struct DetectionConfig {
     /// |sample| at or above this (full-scale units) counts as clipped: the
     /// arrival is flagged `Clipped`, the shape tolerance grows to cover a
     /// saturated tone's mismatch, and noise segments holding one are not
-    /// used for the noise estimate. Clipped samples STAY in the fit: under
-    /// the censored-data model a saturated sample still says |s| ≥ clip,
-    /// and a linear fit that keeps them reaches the censored-data bound
-    /// (`crb::clipped_range_std_m`; leaving them out lost fixes and measured
-    /// 1.5–2× its RMSE, `docs/ranging.md`).
+    /// used for the noise estimate. Clipped samples STAY in the
+    /// least-squares fit (leaving them out lost fixes and measured 1.5–2×
+    /// the RMSE), and a fit whose region holds them is refined by the
+    /// censored-data likelihood, under which a saturated sample still says
+    /// |s| ≥ clip (`ranging::censored`; within 1.03× of the censored-data
+    /// bound `crb::clipped_range_std_m` on the sweep, `docs/ranging.md`).
     pub clip_level: f32,
     /// An arrival with an SNR below this is flagged `Marginal`, dB.
     pub marginal_snr_db: f32,

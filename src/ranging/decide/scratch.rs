@@ -89,13 +89,15 @@ impl DecideScratch {
             let clipped = x.abs() >= clip;
             self.clipped += clipped as usize;
             self.y.push(x as f64);
-            // Clipped samples stay in the fit: a saturated carrier keeps
-            // its phase and its edges, and leaving them out can leave too
-            // few samples (the shape allowance grows instead, see `check`).
-            // Measured at 2 × full scale (`examples/ranging_clipped_diag.rs`):
-            // the delay is then at the censored-data CRB; leaving them out
-            // of a final refit (1.5–2× the RMSE) or a censored active-set
-            // refit (1.1–1.4×) did worse.
+            // Clipped samples stay in the least-squares fit: a saturated
+            // carrier keeps its phase and its edges, and leaving them out
+            // can leave too few samples (the shape allowance grows instead,
+            // see `check`); leaving them out of a final refit measured
+            // 1.5–2× the RMSE at 2 × full scale. The accepted single path's
+            // delay is then refined by the censored-data likelihood, where
+            // a saturated sample says |s| ≥ clip (`ranging::censored`:
+            // 1.30 → 1.03× the censored-data bound on the sweep's clipped
+            // class).
             self.w.push(1.0);
         }
     }
