@@ -84,6 +84,90 @@ pub(crate) struct PulseModel {
     /// (measured: Brent's search on the resonator moved `auto`'s learnt Q
     /// of the realistic capture by 6e-4 and a few ranges by a sample).
     pub smooth: bool,
+    /// A resonator's per-path envelope-walk constants ([`EnvWalk`]), from
+    /// the model alone: computed once here instead of per fit.
+    walk: Option<ResonatorWalk>,
+}
+
+/// The constants of a resonator's [`EnvWalk`]: where its support and drive
+/// end, `1/τ`, the per-sample factor `e^(−1/(fs τ))` and the tail scale,
+/// and the same two ends as thresholds on `x` (samples) that reproduce
+/// `x/fs`'s comparisons without the division ([`first_at_or_above`]).
+#[derive(Clone, Copy, Debug)]
+struct ResonatorWalk {
+    drive_s: f64,
+    support_s: f64,
+    inv_tau: f64,
+    factor: f64,
+    tail: f64,
+    /// For `x ≥ 0`: `x/fs < support_s` exactly when `x < support_x`
+    /// (`None`: the threshold search failed, divide per sample).
+    support_x: Option<f64>,
+    /// For `x ≥ 0`: `x/fs < drive_s` exactly when `x < drive_x`.
+    drive_x: Option<f64>,
+}
+
+impl ResonatorWalk {
+    fn new(wf: &Waveform, fs: f64) -> Option<ResonatorWalk> {
+        // (A drive longer than 600 τ would take `e^(D/τ)` near overflow and
+        // `e^(−t/τ)` into subnormals: such a pulse is evaluated per sample.)
+        let long_drive = |tau: f64| wf.duration_s / tau > 600.0;
+        wf.resonator_time_constant_s()
+            .filter(|&tau| !long_drive(tau))
+            .map(|tau| {
+                let d = wf.duration_s;
+                let support = d + RESONATOR_TAIL_TIME_CONSTANTS * tau;
+                // After the drive stops: (1 − e^(−D/τ))·e^(−(t−D)/τ) = tail·e^(−t/τ).
+                let tail = -(-d / tau).exp_m1() * (d / tau).exp();
+                ResonatorWalk {
+                    drive_s: d,
+                    support_s: support,
+                    inv_tau: 1.0 / tau,
+                    factor: (-1.0 / (fs * tau)).exp(),
+                    tail,
+                    support_x: first_at_or_above(support, fs),
+                    drive_x: first_at_or_above(d, fs),
+                }
+            })
+    }
+}
+
+/// The least non-negative `x` with `x / fs ≥ c` in floating point (`c`,
+/// `fs` positive and finite), so that for every `x ≥ 0`, `x / fs < c`
+/// exactly when `x < first_at_or_above(c, fs)`: a correctly rounded
+/// division is monotone in `x`, so the `x` that pass form an up-set and
+/// its least member is found by stepping one ulp at a time from `c·fs`
+/// (within a few ulps of it). `None` when the inputs are out of that
+/// range or the search does not settle within `STEPS` ulps.
+fn first_at_or_above(c: f64, fs: f64) -> Option<f64> {
+    /// Ulps searched either way: `c·fs` is within 2 ulps of the boundary
+    /// (one rounding of the product, one of the quotient), 64 is ample.
+    const STEPS: usize = 64;
+    let ok = |v: f64| v > 0.0 && v.is_finite();
+    if !(ok(c) && ok(fs) && ok(c * fs)) {
+        return None;
+    }
+    let up = |v: f64| f64::from_bits(v.to_bits() + 1);
+    let down = |v: f64| f64::from_bits(v.to_bits() - 1);
+    let mut x = c * fs;
+    // Down while the one below still passes…
+    let mut steps = 0;
+    while x > 0.0 && down(x) / fs >= c {
+        x = down(x);
+        steps += 1;
+        if steps > STEPS {
+            return None;
+        }
+    }
+    // …up until `x` passes.
+    while !(x / fs >= c) {
+        x = up(x);
+        steps += 1;
+        if steps > STEPS || !x.is_finite() {
+            return None;
+        }
+    }
+    Some(x)
 }
 
 impl PulseModel {
@@ -96,6 +180,7 @@ impl PulseModel {
             rect: wf.envelope.is_rectangular(),
             len_samples: wf.support_s() * fs,
             smooth: matches!(wf.envelope, Envelope::Tapered { ramp_s } if ramp_s > 0.0),
+            walk: ResonatorWalk::new(&wf, fs),
         }
     }
 
@@ -127,50 +212,50 @@ impl PulseModel {
 /// amplitude). Every support test is `Waveform::envelope_at`'s own
 /// comparison of `t = x/fs`, so the same samples are in and out.
 struct EnvWalk {
-    /// `Some((duration_s, support_s, 1/τ, per-sample factor, tail scale))`
-    /// for a resonator.
-    resonator: Option<(f64, f64, f64, f64, f64)>,
+    /// The model's resonator constants (`None`: evaluate per sample).
+    resonator: Option<ResonatorWalk>,
     /// `e^(−t/τ)` at the next sample (NaN before the first sample inside
     /// the support).
     q: f64,
 }
 
 impl EnvWalk {
+    #[inline(always)]
     fn new(model: &PulseModel) -> EnvWalk {
-        // (A drive longer than 600 τ would take `e^(D/τ)` near overflow and
-        // `e^(−t/τ)` into subnormals: such a pulse is evaluated per sample.)
-        let long_drive = |tau: f64| model.wf.duration_s / tau > 600.0;
-        let resonator = model
-            .wf
-            .resonator_time_constant_s()
-            .filter(|&tau| !long_drive(tau))
-            .map(|tau| {
-                let d = model.wf.duration_s;
-                let support = d + RESONATOR_TAIL_TIME_CONSTANTS * tau;
-                // After the drive stops: (1 − e^(−D/τ))·e^(−(t−D)/τ) = tail·e^(−t/τ).
-                let tail = -(-d / tau).exp_m1() * (d / tau).exp();
-                (d, support, 1.0 / tau, (-1.0 / (model.fs * tau)).exp(), tail)
-            });
         EnvWalk {
-            resonator,
+            resonator: model.walk,
             q: f64::NAN,
         }
     }
 
     #[inline(always)]
     fn next(&mut self, model: &PulseModel, x: f64) -> f64 {
-        let Some((d, support, inv_tau, factor, tail)) = self.resonator else {
+        let Some(r) = self.resonator else {
             return model.env(x);
         };
-        let t = x / model.fs;
-        if !(t >= 0.0 && t < support) {
+        // `t = x/fs` tested against the support and the drive: for `x ≥ 0`
+        // by the model's exact thresholds on `x` (no division), else (and
+        // where a threshold is missing) by dividing, as `envelope_at` does.
+        let (inside, driven) = match (x >= 0.0, r.support_x, r.drive_x) {
+            (true, Some(sx), Some(dx)) => (x < sx, x < dx),
+            _ => {
+                let t = x / model.fs;
+                (t >= 0.0 && t < r.support_s, t < r.drive_s)
+            }
+        };
+        if !inside {
             return 0.0;
         }
         if self.q.is_nan() {
-            self.q = (-t * inv_tau).exp();
+            let t = x / model.fs;
+            self.q = (-t * r.inv_tau).exp();
         }
-        let e = if t < d { 1.0 - self.q } else { tail * self.q };
-        self.q *= factor;
+        let e = if driven {
+            1.0 - self.q
+        } else {
+            r.tail * self.q
+        };
+        self.q *= r.factor;
         e
     }
 }
@@ -1346,6 +1431,32 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn support_thresholds_reproduce_the_division() {
+        let down = |v: f64| f64::from_bits(v.to_bits() - 1);
+        for q in [1.0, 3.0, 3.6438130563757896, 8.0, 15.0] {
+            for fs in [40_000.0, 48_000.0, 96_000.0, 44_100.0] {
+                let wf = Waveform::default().with_envelope(Envelope::Resonator { q });
+                let r = ResonatorWalk::new(&wf, fs).expect("a resonator walks");
+                for (c, th) in [(r.support_s, r.support_x), (r.drive_s, r.drive_x)] {
+                    let x = th.expect("the threshold is found");
+                    assert!(x / fs >= c && down(x) / fs < c, "Q {q} fs {fs} c {c}");
+                    // Every `n − τ` near the boundary compares the same way.
+                    for k in 0..2000 {
+                        let tau = 1234.0 + k as f64 * 0.000_731 - 0.7;
+                        let n = (x + tau).floor();
+                        for m in [n - 1.0, n, n + 1.0] {
+                            let xm = m - tau;
+                            assert_eq!(xm / fs < c, xm < x, "Q {q} fs {fs} x {xm}");
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(first_at_or_above(0.0, 40_000.0), None);
+        assert_eq!(first_at_or_above(1e-3, f64::INFINITY), None);
     }
 
     #[test]
