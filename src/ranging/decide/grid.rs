@@ -57,6 +57,22 @@ impl Decider {
         {
             return FAIL;
         }
+        // The nuisance basis `trend(m, len)`, tabulated once per grid (the
+        // scratch's table: the same values) instead of once per start and
+        // sample; computed on the fly for a region beyond its capacity.
+        let tabulated = len <= self.s.trend_tab.capacity();
+        if tabulated {
+            self.s.prepare_trend(len);
+        }
+        let tab: &[[f64; TREND_TERMS]] = if tabulated && self.s.trend_len == len {
+            &self.s.trend_tab[..len]
+        } else {
+            &[]
+        };
+        let trend_at = |m: usize| match tab.get(m) {
+            Some(t) => *t,
+            None => trend(m, len),
+        };
         let (y, w) = (&self.s.y[a..b], &self.s.w[a..b]);
         // Sums over the region that do not depend on the paths.
         let (mut yy, mut wsum) = (0.0, 0.0);
@@ -66,7 +82,7 @@ impl Decider {
             if w[m] == 0.0 {
                 continue;
             }
-            let t = trend(m, len);
+            let t = trend_at(m);
             yy += w[m] * y[m] * y[m];
             wsum += w[m];
             for i in 0..TREND_TERMS {
@@ -100,7 +116,7 @@ impl Decider {
                 p[2] += wm * v * v;
                 p[3] += wm * u * y[m];
                 p[4] += wm * v * y[m];
-                let t = trend(m, len);
+                let t = trend_at(m);
                 for k in 0..TREND_TERMS {
                     p[5 + k] += wm * u * t[k];
                     p[5 + TREND_TERMS + k] += wm * v * t[k];
