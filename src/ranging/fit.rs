@@ -521,6 +521,93 @@ fn path_sums<const P: usize>(
     s
 }
 
+/// [`path_sums`] of one tone path at `tau`: the same terms added to the
+/// same sums in the same order (so the same bits), in one pass whose 21
+/// sums stay in registers, without the gather's copies. Column 0 is
+/// `e·sin`, column 1 `e·cos` (`a[1][0] += w·b1·b0`, as [`path_sums`] has it).
+#[inline(always)]
+fn one_tone_path_sums(
+    model: &PulseModel,
+    reg: &Region,
+    tau: f64,
+    lo: usize,
+    hi: usize,
+) -> PathSums {
+    /// The weighted sample's terms, added in [`path_sums`]'s order.
+    #[inline(always)]
+    fn add(
+        acc: &mut ([f64; 5], [[f64; TREND_TERMS]; 2]),
+        w: f64,
+        y: f64,
+        b0: f64,
+        b1: f64,
+        t: &[f64; TREND_TERMS],
+    ) {
+        let (s, c) = acc;
+        let wb0 = w * b0;
+        s[0] += wb0 * y;
+        s[1] += wb0 * b0;
+        for k in 0..TREND_TERMS {
+            c[0][k] += wb0 * t[k];
+        }
+        let wb1 = w * b1;
+        s[2] += wb1 * y;
+        s[3] += wb1 * b0;
+        s[4] += wb1 * b1;
+        for k in 0..TREND_TERMS {
+            c[1][k] += wb1 * t[k];
+        }
+    }
+    let hi = hi
+        .min(reg.y.len())
+        .min(reg.w.len())
+        .min(reg.sn.len())
+        .min(reg.cn.len());
+    let lo = lo.min(hi);
+    let (y, w) = (&reg.y[lo..hi], &reg.w[lo..hi]);
+    let (sn, cn) = (&reg.sn[lo..hi], &reg.cn[lo..hi]);
+    let mut walk = EnvWalk::new(model);
+    // [r0, a00, r1, a10, a11], then the nuisance sums of both columns.
+    let mut acc = ([0.0f64; 5], [[0.0f64; TREND_TERMS]; 2]);
+    let first = reg.n0 + lo as i64;
+    match reg.trend {
+        Some(tab) if tab.len() >= hi => {
+            let tab = &tab[lo..hi];
+            for j in 0..y.len() {
+                // (Every sample steps the walk, weighted or not.)
+                let e = walk.next(model, (first + j as i64) as f64 - tau);
+                let (b0, b1) = (e * sn[j], e * cn[j]);
+                if w[j] != 0.0 {
+                    add(&mut acc, w[j], y[j], b0, b1, &tab[j]);
+                }
+            }
+        }
+        _ => {
+            for j in 0..y.len() {
+                let e = walk.next(model, (first + j as i64) as f64 - tau);
+                let (b0, b1) = (e * sn[j], e * cn[j]);
+                if w[j] != 0.0 {
+                    add(&mut acc, w[j], y[j], b0, b1, &reg.trend_at(lo + j));
+                }
+            }
+        }
+    }
+    let (s, c) = acc;
+    let mut out = PathSums {
+        a: [[0.0; 4]; 4],
+        c: [[0.0; TREND_TERMS]; 4],
+        r: [0.0; 4],
+    };
+    out.r[0] = s[0];
+    out.a[0][0] = s[1];
+    out.r[1] = s[2];
+    out.a[1][0] = s[3];
+    out.a[1][1] = s[4];
+    out.c[0] = c[0];
+    out.c[1] = c[1];
+    out
+}
+
 /// Region indices `[lo, hi)` outside of which every path at `taus` is 0
 /// (one sample of slack either side: the envelope itself decides the edge).
 fn support(model: &PulseModel, reg: &Region, taus: &[f64]) -> (usize, usize) {
@@ -702,6 +789,7 @@ fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
     let (lo, hi) = support(model, reg, &taus[..paths]);
     let s = match paths {
         0 => path_sums::<0>(model, reg, taus, lo, hi),
+        1 if model.tone => one_tone_path_sums(model, reg, taus[0], lo, hi),
         1 => path_sums::<1>(model, reg, taus, lo, hi),
         _ => path_sums::<2>(model, reg, taus, lo, hi),
     };
