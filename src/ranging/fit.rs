@@ -533,31 +533,6 @@ fn one_tone_path_sums(
     lo: usize,
     hi: usize,
 ) -> PathSums {
-    /// The weighted sample's terms, added in [`path_sums`]'s order.
-    #[inline(always)]
-    fn add(
-        acc: &mut ([f64; 5], [[f64; TREND_TERMS]; 2]),
-        w: f64,
-        y: f64,
-        b0: f64,
-        b1: f64,
-        t: &[f64; TREND_TERMS],
-    ) {
-        let (s, c) = acc;
-        let wb0 = w * b0;
-        s[0] += wb0 * y;
-        s[1] += wb0 * b0;
-        for k in 0..TREND_TERMS {
-            c[0][k] += wb0 * t[k];
-        }
-        let wb1 = w * b1;
-        s[2] += wb1 * y;
-        s[3] += wb1 * b0;
-        s[4] += wb1 * b1;
-        for k in 0..TREND_TERMS {
-            c[1][k] += wb1 * t[k];
-        }
-    }
     let hi = hi
         .min(reg.y.len())
         .min(reg.w.len())
@@ -567,7 +542,6 @@ fn one_tone_path_sums(
     let (y, w) = (&reg.y[lo..hi], &reg.w[lo..hi]);
     let (sn, cn) = (&reg.sn[lo..hi], &reg.cn[lo..hi]);
     let mut walk = EnvWalk::new(model);
-    // [r0, a00, r1, a10, a11], then the nuisance sums of both columns.
     let mut acc = ([0.0f64; 5], [[0.0f64; TREND_TERMS]; 2]);
     let first = reg.n0 + lo as i64;
     match reg.trend {
@@ -578,7 +552,7 @@ fn one_tone_path_sums(
                 let e = walk.next(model, (first + j as i64) as f64 - tau);
                 let (b0, b1) = (e * sn[j], e * cn[j]);
                 if w[j] != 0.0 {
-                    add(&mut acc, w[j], y[j], b0, b1, &tab[j]);
+                    one_tone_add(&mut acc, w[j], y[j], b0, b1, &tab[j]);
                 }
             }
         }
@@ -587,11 +561,41 @@ fn one_tone_path_sums(
                 let e = walk.next(model, (first + j as i64) as f64 - tau);
                 let (b0, b1) = (e * sn[j], e * cn[j]);
                 if w[j] != 0.0 {
-                    add(&mut acc, w[j], y[j], b0, b1, &reg.trend_at(lo + j));
+                    one_tone_add(&mut acc, w[j], y[j], b0, b1, &reg.trend_at(lo + j));
                 }
             }
         }
     }
+    one_tone_sums(acc)
+}
+
+/// One path's sums while [`one_tone_path_sums`] runs: `[r0, a00, r1, a10,
+/// a11]`, then the nuisance sums of both columns.
+type OneToneAcc = ([f64; 5], [[f64; TREND_TERMS]; 2]);
+
+/// A weighted sample's terms of one tone path (columns `b0 = e·sin`,
+/// `b1 = e·cos`), added in [`path_sums`]' order.
+#[inline(always)]
+fn one_tone_add(acc: &mut OneToneAcc, w: f64, y: f64, b0: f64, b1: f64, t: &[f64; TREND_TERMS]) {
+    let (s, c) = acc;
+    let wb0 = w * b0;
+    s[0] += wb0 * y;
+    s[1] += wb0 * b0;
+    for k in 0..TREND_TERMS {
+        c[0][k] += wb0 * t[k];
+    }
+    let wb1 = w * b1;
+    s[2] += wb1 * y;
+    s[3] += wb1 * b0;
+    s[4] += wb1 * b1;
+    for k in 0..TREND_TERMS {
+        c[1][k] += wb1 * t[k];
+    }
+}
+
+/// The [`PathSums`] of one path (columns 0 and 1) from its accumulators.
+#[inline(always)]
+fn one_tone_sums(acc: OneToneAcc) -> PathSums {
     let (s, c) = acc;
     let mut out = PathSums {
         a: [[0.0; 4]; 4],
@@ -606,6 +610,153 @@ fn one_tone_path_sums(
     out.c[0] = c[0];
     out.c[1] = c[1];
     out
+}
+
+/// Most samples of a path's support [`FixedPath`] holds (a longer pulse
+/// refines by [`lsq`] alone: the same results, slower). A capacity, not a
+/// threshold: 2 ms of drive and a Q-15 resonator's ringing at 96 kHz is
+/// under 600.
+const FIXED_PATH_SAMPLES: usize = 1024;
+
+/// The path a two-path refinement holds while it moves the other
+/// ([`refine`]): its envelope at each sample of its support and its own
+/// sums (the columns' sums with themselves, the samples and the nuisance),
+/// which no trial delay of the other path changes.
+struct FixedPath {
+    /// Support `[lo, hi)` (region indices) and the envelope there.
+    lo: usize,
+    hi: usize,
+    env: [f64; FIXED_PATH_SAMPLES],
+    /// [`one_tone_path_sums`] of the path alone.
+    own: PathSums,
+}
+
+impl FixedPath {
+    /// The tone path at `tau` of `reg`; `None` for a chirp or a support
+    /// beyond [`FIXED_PATH_SAMPLES`].
+    fn new(model: &PulseModel, reg: &Region, tau: f64) -> Option<FixedPath> {
+        if !model.tone {
+            return None;
+        }
+        let (lo, hi) = support(model, reg, &[tau]);
+        let hi = hi.min(reg.sn.len()).min(reg.cn.len()).min(reg.w.len());
+        let lo = lo.min(hi);
+        if hi - lo > FIXED_PATH_SAMPLES {
+            return None;
+        }
+        let mut env = [0.0f64; FIXED_PATH_SAMPLES];
+        let mut walk = EnvWalk::new(model);
+        let first = reg.n0 + lo as i64;
+        for (j, e) in env[..hi - lo].iter_mut().enumerate() {
+            *e = walk.next(model, (first + j as i64) as f64 - tau);
+        }
+        Some(FixedPath {
+            lo,
+            hi,
+            env,
+            own: one_tone_path_sums(model, reg, tau, lo, hi),
+        })
+    }
+
+    /// The envelope at region index `m` (0 outside the support, where the
+    /// walk gives 0 too).
+    #[inline(always)]
+    fn env_at(&self, m: usize) -> f64 {
+        if m >= self.lo && m < self.hi {
+            self.env[m - self.lo]
+        } else {
+            0.0
+        }
+    }
+}
+
+/// [`path_sums`] of two tone paths, path `which` at `tau` and the other
+/// `fixed`: the moving path's own sums over its support
+/// ([`one_tone_path_sums`]'s terms), the fixed one's from `fixed`, and the
+/// cross sums `a[2][0]`, `a[2][1]`, `a[3][0]`, `a[3][1]`
+/// (`Σ w·b_i·b_k`, `i` of path 1, `k` of path 0, multiplied in that order)
+/// over the moving path's support. Every sum gets the same non-zero terms
+/// in the same sample order as [`path_sums`]' pass over both supports
+/// (the terms left out are products with a zero envelope), so the same
+/// bits.
+#[inline(always)]
+fn two_tone_path_sums(
+    model: &PulseModel,
+    reg: &Region,
+    tau: f64,
+    which: usize,
+    fixed: &FixedPath,
+) -> PathSums {
+    let (lo, hi) = support(model, reg, &[tau]);
+    let hi = hi
+        .min(reg.y.len())
+        .min(reg.w.len())
+        .min(reg.sn.len())
+        .min(reg.cn.len());
+    let lo = lo.min(hi);
+    let mut walk = EnvWalk::new(model);
+    let mut acc = ([0.0f64; 5], [[0.0f64; TREND_TERMS]; 2]);
+    // [a20, a21, a30, a31].
+    let mut cross = [0.0f64; 4];
+    let first = reg.n0 + lo as i64;
+    for m in lo..hi {
+        let e = walk.next(model, (first + (m - lo) as i64) as f64 - tau);
+        let (b0, b1) = (e * reg.sn[m], e * reg.cn[m]);
+        let w = reg.w[m];
+        if w != 0.0 {
+            let ef = fixed.env_at(m);
+            let (f0, f1) = (ef * reg.sn[m], ef * reg.cn[m]);
+            one_tone_add(&mut acc, w, reg.y[m], b0, b1, &reg.trend_at(m));
+            // Path 1's column times path 0's.
+            let ((p0, p1), (q0, q1)) = if which == 0 {
+                ((f0, f1), (b0, b1))
+            } else {
+                ((b0, b1), (f0, f1))
+            };
+            let wb2 = w * p0;
+            cross[0] += wb2 * q0;
+            cross[1] += wb2 * q1;
+            let wb3 = w * p1;
+            cross[2] += wb3 * q0;
+            cross[3] += wb3 * q1;
+        }
+    }
+    let mut out = fixed.own_into(which);
+    let moving = one_tone_sums(acc);
+    let at = 2 * which;
+    out.r[at] = moving.r[0];
+    out.r[at + 1] = moving.r[1];
+    out.a[at][at] = moving.a[0][0];
+    out.a[at + 1][at] = moving.a[1][0];
+    out.a[at + 1][at + 1] = moving.a[1][1];
+    out.c[at] = moving.c[0];
+    out.c[at + 1] = moving.c[1];
+    out.a[2][0] = cross[0];
+    out.a[2][1] = cross[1];
+    out.a[3][0] = cross[2];
+    out.a[3][1] = cross[3];
+    out
+}
+
+impl FixedPath {
+    /// [`PathSums`] holding only the fixed path's own sums, in the columns
+    /// of path `1 − which`.
+    fn own_into(&self, which: usize) -> PathSums {
+        let mut out = PathSums {
+            a: [[0.0; 4]; 4],
+            c: [[0.0; TREND_TERMS]; 4],
+            r: [0.0; 4],
+        };
+        let at = 2 * (1 - which);
+        out.r[at] = self.own.r[0];
+        out.r[at + 1] = self.own.r[1];
+        out.a[at][at] = self.own.a[0][0];
+        out.a[at + 1][at] = self.own.a[1][0];
+        out.a[at + 1][at + 1] = self.own.a[1][1];
+        out.c[at] = self.own.c[0];
+        out.c[at + 1] = self.own.c[1];
+        out
+    }
 }
 
 /// Region indices `[lo, hi)` outside of which every path at `taus` is 0
@@ -773,7 +924,11 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
         return LsFit::FAILED;
     };
     let explained: f64 = (0..k).map(|i| x[i] * r[i]).sum();
-    finish(model, reg, taus, &x, explained, &g, yy, wsum, k)
+    let mut path_block = [[0.0f64; 4]; 4];
+    for i in 0..4 {
+        path_block[i].copy_from_slice(&g[i][..4]);
+    }
+    finish(model, reg, taus, &x, explained, &path_block, yy, wsum, k)
 }
 
 /// [`lsq`] with the nuisance: only the path rows depend on the delays, the
@@ -781,7 +936,6 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
 /// the path sums run over the paths' support only.
 fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
     let paths = taus.len().min(2);
-    let np = 2 * paths;
     let nu = reg.nuisance();
     if nu.wsum == 0.0 {
         return LsFit::FAILED;
@@ -793,7 +947,39 @@ fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
         1 => path_sums::<1>(model, reg, taus, lo, hi),
         _ => path_sums::<2>(model, reg, taus, lo, hi),
     };
-    let Some(x) = solve_schur(&s, np, nu) else {
+    fit_from_sums(model, reg, taus, &s, nu)
+}
+
+/// [`lsq_nuisance`] of two tone paths, the path `1 − which` being
+/// `fixed`'s: the same sums (see [`two_tone_path_sums`]), so the same fit.
+fn lsq_fixed(
+    model: &PulseModel,
+    reg: &Region,
+    taus: &[f64; 2],
+    which: usize,
+    fixed: &FixedPath,
+) -> LsFit {
+    let nu = reg.nuisance();
+    if nu.wsum == 0.0 {
+        return LsFit::FAILED;
+    }
+    let s = two_tone_path_sums(model, reg, taus[which], which, fixed);
+    fit_from_sums(model, reg, taus, &s, nu)
+}
+
+/// The rest of [`lsq_nuisance`] from its path sums: the Schur solve and
+/// [`finish`].
+#[inline(always)]
+fn fit_from_sums(
+    model: &PulseModel,
+    reg: &Region,
+    taus: &[f64],
+    s: &PathSums,
+    nu: &NuisanceGram,
+) -> LsFit {
+    let paths = taus.len().min(2);
+    let np = 2 * paths;
+    let Some(x) = solve_schur(s, np, nu) else {
         return LsFit::FAILED;
     };
     let k = np + TREND_TERMS;
@@ -804,11 +990,7 @@ fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
     for t in 0..TREND_TERMS {
         explained += x[np + t] * nu.r[t];
     }
-    let mut g = [[0.0f64; MAX_BASIS]; MAX_BASIS];
-    for i in 0..np {
-        g[i][..=i].copy_from_slice(&s.a[i][..=i]);
-    }
-    finish(model, reg, taus, &x, explained, &g, nu.yy, nu.wsum, k)
+    finish(model, reg, taus, &x, explained, &s.a, nu.yy, nu.wsum, k)
 }
 
 /// The fit from the solved parameters `x` of `k` basis functions: the
@@ -821,7 +1003,7 @@ fn finish(
     taus: &[f64],
     x: &[f64; MAX_BASIS],
     explained: f64,
-    g: &[[f64; MAX_BASIS]; MAX_BASIS],
+    g: &[[f64; 4]; 4],
     yy: f64,
     wsum: f64,
     k: usize,
@@ -1156,10 +1338,19 @@ pub(crate) fn refine(
     lo: f64,
     hi: f64,
 ) -> (f64, LsFit) {
+    // Two paths: the one held is tabulated once for all trial delays.
+    let fixed = if paths == 2 && which < 2 {
+        FixedPath::new(model, reg, taus[1 - which])
+    } else {
+        None
+    };
     let eval = |t: f64| {
         let mut tt = taus;
         tt[which] = t;
-        lsq(model, reg, &tt[..paths], true)
+        match &fixed {
+            Some(f) => lsq_fixed(model, reg, &tt, which, f),
+            None => lsq(model, reg, &tt[..paths], true),
+        }
     };
     if model.tone && model.rect {
         // Piecewise constant: breakpoints where a sample crosses an edge,
@@ -1448,7 +1639,92 @@ mod tests {
             return LsFit::FAILED;
         };
         let explained: f64 = (0..k).map(|i| x[i] * r[i]).sum();
-        finish(model, reg, taus, &x, explained, &g, yy, wsum, k)
+        let mut path_block = [[0.0f64; 4]; 4];
+        for i in 0..4 {
+            path_block[i].copy_from_slice(&g[i][..4]);
+        }
+        finish(model, reg, taus, &x, explained, &path_block, yy, wsum, k)
+    }
+
+    /// The tone paths' specialised sums (one path in one pass; two with
+    /// one held by [`FixedPath`]) are [`path_sums`]' to the bit, with and
+    /// without the nuisance table, and so are the fits.
+    #[test]
+    fn specialised_sums_are_the_generic_sums_bit_for_bit() {
+        use crate::rng::Rng;
+        let mut rng = Rng::new(2026);
+        let same = |a: &PathSums, b: &PathSums, what: &str| {
+            for i in 0..4 {
+                assert_eq!(a.r[i].to_bits(), b.r[i].to_bits(), "r[{i}] {what}");
+                for k in 0..4 {
+                    assert_eq!(
+                        a.a[i][k].to_bits(),
+                        b.a[i][k].to_bits(),
+                        "a[{i}][{k}] {what}"
+                    );
+                }
+                for k in 0..TREND_TERMS {
+                    assert_eq!(
+                        a.c[i][k].to_bits(),
+                        b.c[i][k].to_bits(),
+                        "c[{i}][{k}] {what}"
+                    );
+                }
+            }
+        };
+        let shapes = [
+            Waveform::default(),
+            Waveform::default().with_ramps(100e-6),
+            Waveform::default().with_envelope(Envelope::Resonator { q: 3.6 }),
+            Waveform::default().with_envelope(Envelope::Resonator { q: 12.0 }),
+        ];
+        for (si, wf) in shapes.into_iter().enumerate() {
+            for fs in [40_000.0, 96_000.0] {
+                let model = PulseModel::new(wf, fs);
+                let ds = model.len_samples.ceil() as usize;
+                let len = 2 * ds + 40;
+                let y: Vec<f64> = (0..len).map(|_| rng.gaussian()).collect();
+                let w: Vec<f64> = (0..len)
+                    .map(|m| if m % 13 == 4 { 0.0 } else { 1.0 })
+                    .collect();
+                let sn: Vec<f64> = (0..len).map(|m| (model.omega * m as f64).sin()).collect();
+                let cn: Vec<f64> = (0..len).map(|m| (model.omega * m as f64).cos()).collect();
+                let tab: Vec<[f64; TREND_TERMS]> = (0..len).map(|m| trend(m, len)).collect();
+                for tabulated in [false, true] {
+                    let mut reg = Region::new(&y, &w, 0.0, &sn, &cn);
+                    reg.n0 = 3;
+                    let reg = if tabulated { reg.with_trend(&tab) } else { reg };
+                    for _ in 0..20 {
+                        let t1 = rng.uniform_in(-3.0, (ds / 2) as f64);
+                        let t2 = t1 + rng.uniform_in(0.5, ds as f64 + 10.0);
+                        let what = format!("shape {si} fs {fs} tab {tabulated} {t1} {t2}");
+                        let (lo, hi) = support(&model, &reg, &[t1]);
+                        same(
+                            &one_tone_path_sums(&model, &reg, t1, lo, hi),
+                            &path_sums::<1>(&model, &reg, &[t1], lo, hi),
+                            &what,
+                        );
+                        let (lo, hi) = support(&model, &reg, &[t1, t2]);
+                        let generic = path_sums::<2>(&model, &reg, &[t1, t2], lo, hi);
+                        for which in 0..2 {
+                            let taus = [t1, t2];
+                            let fixed = FixedPath::new(&model, &reg, taus[1 - which]).unwrap();
+                            same(
+                                &two_tone_path_sums(&model, &reg, taus[which], which, &fixed),
+                                &generic,
+                                &format!("{what} which {which}"),
+                            );
+                            let (f, o) = (
+                                lsq_fixed(&model, &reg, &taus, which, &fixed),
+                                lsq(&model, &reg, &taus, true),
+                            );
+                            assert_eq!(f.rss.to_bits(), o.rss.to_bits(), "{what}");
+                            assert_eq!(f.phase[1].to_bits(), o.phase[1].to_bits(), "{what}");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
