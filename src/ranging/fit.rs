@@ -160,7 +160,8 @@ fn first_at_or_above(c: f64, fs: f64) -> Option<f64> {
         }
     }
     // …up until `x` passes.
-    while !(x / fs >= c) {
+    // (`x`, `fs` positive and finite: the quotient is never NaN.)
+    while x / fs < c {
         x = up(x);
         steps += 1;
         if steps > STEPS || !x.is_finite() {
