@@ -87,6 +87,48 @@ pub(crate) struct PulseModel {
     /// A resonator's per-path envelope-walk constants ([`EnvWalk`]), from
     /// the model alone: computed once here instead of per fit.
     walk: Option<ResonatorWalk>,
+    /// Where a rectangular or tapered envelope is exactly 1 ([`FlatPart`]).
+    flat: Option<FlatPart>,
+}
+
+/// The samples where a rectangular or tapered envelope is exactly 1, as
+/// thresholds on `x` (samples after the start): for `x ≥ 0`,
+/// `Waveform::envelope_at(x/fs)` is 1 when `from_x ≤ x < to_x`, found by
+/// [`least_passing`] on the same comparisons (`t < D`, `t ≥ ramp`,
+/// `D − t ≥ ramp`), so [`EnvWalk`] skips the division there and evaluates
+/// the envelope elsewhere.
+#[derive(Clone, Copy, Debug)]
+struct FlatPart {
+    from_x: f64,
+    to_x: f64,
+}
+
+impl FlatPart {
+    fn new(wf: &Waveform, fs: f64) -> Option<FlatPart> {
+        let d = wf.duration_s;
+        let inside_x = first_at_or_above(d, fs)?;
+        match wf.envelope {
+            Envelope::Rectangular => Some(FlatPart {
+                from_x: 0.0,
+                to_x: inside_x,
+            }),
+            Envelope::Tapered { ramp_s } if ramp_s <= 0.0 => Some(FlatPart {
+                from_x: 0.0,
+                to_x: inside_x,
+            }),
+            Envelope::Tapered { ramp_s } if ramp_s.is_finite() && d - ramp_s > 0.0 => {
+                let from_x = first_at_or_above(ramp_s, fs)?;
+                // `D − t < ramp` holds from some `x` on (`D − t` falls as
+                // `x` grows): the least such `x` ends the flat part.
+                let end_x = least_passing((d - ramp_s) * fs, |x| d - x / fs < ramp_s)?;
+                Some(FlatPart {
+                    from_x,
+                    to_x: inside_x.min(end_x),
+                })
+            }
+            _ => None,
+        }
+    }
 }
 
 /// The constants of a resonator's [`EnvWalk`]: where its support and drive
@@ -137,22 +179,33 @@ impl ResonatorWalk {
 /// exactly when `x < first_at_or_above(c, fs)`: a correctly rounded
 /// division is monotone in `x`, so the `x` that pass form an up-set and
 /// its least member is found by stepping one ulp at a time from `c·fs`
-/// (within a few ulps of it). `None` when the inputs are out of that
-/// range or the search does not settle within `STEPS` ulps.
+/// (within a few ulps of it, [`least_passing`]). `None` when the inputs
+/// are out of that range or the search does not settle.
 fn first_at_or_above(c: f64, fs: f64) -> Option<f64> {
-    /// Ulps searched either way: `c·fs` is within 2 ulps of the boundary
-    /// (one rounding of the product, one of the quotient), 64 is ample.
-    const STEPS: usize = 64;
     let ok = |v: f64| v > 0.0 && v.is_finite();
-    if !(ok(c) && ok(fs) && ok(c * fs)) {
+    if !(ok(c) && ok(fs)) {
+        return None;
+    }
+    least_passing(c * fs, |x| x / fs >= c)
+}
+
+/// The least positive `x` for which `pass(x)` holds, `pass` being monotone
+/// (once true, true for every larger `x`), searched one ulp at a time from
+/// `estimate`; `None` when the estimate is not positive and finite or the
+/// boundary is more than `STEPS` ulps from it.
+fn least_passing(estimate: f64, pass: impl Fn(f64) -> bool) -> Option<f64> {
+    /// Ulps searched: the estimates are within 2–3 roundings of the
+    /// boundary, 64 is ample.
+    const STEPS: usize = 64;
+    if !(estimate > 0.0 && estimate.is_finite()) {
         return None;
     }
     let up = |v: f64| f64::from_bits(v.to_bits() + 1);
     let down = |v: f64| f64::from_bits(v.to_bits() - 1);
-    let mut x = c * fs;
-    // Down while the one below still passes…
+    let mut x = estimate;
     let mut steps = 0;
-    while x > 0.0 && down(x) / fs >= c {
+    // Down while the one below still passes…
+    while x > 0.0 && pass(down(x)) {
         x = down(x);
         steps += 1;
         if steps > STEPS {
@@ -160,8 +213,7 @@ fn first_at_or_above(c: f64, fs: f64) -> Option<f64> {
         }
     }
     // …up until `x` passes.
-    // (`x`, `fs` positive and finite: the quotient is never NaN.)
-    while x / fs < c {
+    while !pass(x) {
         x = up(x);
         steps += 1;
         if steps > STEPS || !x.is_finite() {
@@ -182,6 +234,7 @@ impl PulseModel {
             len_samples: wf.support_s() * fs,
             smooth: matches!(wf.envelope, Envelope::Tapered { ramp_s } if ramp_s > 0.0),
             walk: ResonatorWalk::new(&wf, fs),
+            flat: FlatPart::new(&wf, fs),
         }
     }
 
@@ -232,6 +285,11 @@ impl EnvWalk {
     #[inline(always)]
     fn next(&mut self, model: &PulseModel, x: f64) -> f64 {
         let Some(r) = self.resonator else {
+            if let Some(f) = model.flat {
+                if x >= f.from_x && x < f.to_x && x >= 0.0 {
+                    return 1.0;
+                }
+            }
             return model.env(x);
         };
         // `t = x/fs` tested against the support and the drive: for `x ≥ 0`
@@ -1822,6 +1880,37 @@ mod tests {
         }
         assert_eq!(first_at_or_above(0.0, 40_000.0), None);
         assert_eq!(first_at_or_above(1e-3, f64::INFINITY), None);
+    }
+
+    /// The flat part's thresholds give the envelope's own value to the bit,
+    /// at and around every boundary.
+    #[test]
+    fn flat_part_walk_is_the_envelope_to_the_bit() {
+        let up = |v: f64| f64::from_bits(v.to_bits() + 1);
+        let down = |v: f64| f64::from_bits(v.to_bits() - 1);
+        for wf in [
+            Waveform::default(),
+            Waveform::default().with_ramps(50e-6),
+            Waveform::default().with_ramps(100e-6),
+            Waveform::default().with_ramps(300e-6),
+        ] {
+            for fs in [40_000.0, 44_100.0, 48_000.0, 96_000.0] {
+                let model = PulseModel::new(wf, fs);
+                let f = model.flat.expect("a flat part");
+                let mut xs: Vec<f64> = (0..4000).map(|k| k as f64 * 0.0217 - 3.0).collect();
+                for b in [f.from_x, f.to_x] {
+                    xs.extend([b, up(b), up(up(b))]);
+                    if b > 0.0 {
+                        xs.extend([down(down(b)), down(b)]);
+                    }
+                }
+                for x in xs {
+                    let mut walk = EnvWalk::new(&model);
+                    let (e, o) = (walk.next(&model, x), model.env(x));
+                    assert_eq!(e.to_bits(), o.to_bits(), "fs {fs} x {x}: {e} vs {o}");
+                }
+            }
+        }
     }
 
     #[test]
