@@ -84,6 +84,143 @@ pub(crate) struct PulseModel {
     /// (measured: Brent's search on the resonator moved `auto`'s learnt Q
     /// of the realistic capture by 6e-4 and a few ranges by a sample).
     pub smooth: bool,
+    /// A resonator's per-path envelope-walk constants ([`EnvWalk`]), from
+    /// the model alone: computed once here instead of per fit.
+    walk: Option<ResonatorWalk>,
+    /// Where a rectangular or tapered envelope is exactly 1 ([`FlatPart`]).
+    flat: Option<FlatPart>,
+}
+
+/// The samples where a rectangular or tapered envelope is exactly 1, as
+/// thresholds on `x` (samples after the start): for `x ≥ 0`,
+/// `Waveform::envelope_at(x/fs)` is 1 when `from_x ≤ x < to_x`, found by
+/// [`least_passing`] on the same comparisons (`t < D`, `t ≥ ramp`,
+/// `D − t ≥ ramp`), so [`EnvWalk`] skips the division there and evaluates
+/// the envelope elsewhere.
+#[derive(Clone, Copy, Debug)]
+struct FlatPart {
+    from_x: f64,
+    to_x: f64,
+}
+
+impl FlatPart {
+    fn new(wf: &Waveform, fs: f64) -> Option<FlatPart> {
+        let d = wf.duration_s;
+        let inside_x = first_at_or_above(d, fs)?;
+        match wf.envelope {
+            Envelope::Rectangular => Some(FlatPart {
+                from_x: 0.0,
+                to_x: inside_x,
+            }),
+            Envelope::Tapered { ramp_s } if ramp_s <= 0.0 => Some(FlatPart {
+                from_x: 0.0,
+                to_x: inside_x,
+            }),
+            Envelope::Tapered { ramp_s } if ramp_s.is_finite() && d - ramp_s > 0.0 => {
+                let from_x = first_at_or_above(ramp_s, fs)?;
+                // `D − t < ramp` holds from some `x` on (`D − t` falls as
+                // `x` grows): the least such `x` ends the flat part.
+                let end_x = least_passing((d - ramp_s) * fs, |x| d - x / fs < ramp_s)?;
+                Some(FlatPart {
+                    from_x,
+                    to_x: inside_x.min(end_x),
+                })
+            }
+            _ => None,
+        }
+    }
+}
+
+/// The constants of a resonator's [`EnvWalk`]: where its support and drive
+/// end, `1/τ`, the per-sample factor `e^(−1/(fs τ))` and the tail scale,
+/// and the same two ends as thresholds on `x` (samples) that reproduce
+/// `x/fs`'s comparisons without the division ([`first_at_or_above`]).
+#[derive(Clone, Copy, Debug)]
+struct ResonatorWalk {
+    drive_s: f64,
+    support_s: f64,
+    inv_tau: f64,
+    factor: f64,
+    tail: f64,
+    /// For `x ≥ 0`: `x/fs < support_s` exactly when `x < support_x`
+    /// (`None`: the threshold search failed, divide per sample).
+    support_x: Option<f64>,
+    /// For `x ≥ 0`: `x/fs < drive_s` exactly when `x < drive_x`.
+    drive_x: Option<f64>,
+}
+
+impl ResonatorWalk {
+    fn new(wf: &Waveform, fs: f64) -> Option<ResonatorWalk> {
+        // (A drive longer than 600 τ would take `e^(D/τ)` near overflow and
+        // `e^(−t/τ)` into subnormals: such a pulse is evaluated per sample.)
+        let long_drive = |tau: f64| wf.duration_s / tau > 600.0;
+        wf.resonator_time_constant_s()
+            .filter(|&tau| !long_drive(tau))
+            .map(|tau| {
+                let d = wf.duration_s;
+                let support = d + RESONATOR_TAIL_TIME_CONSTANTS * tau;
+                // After the drive stops: (1 − e^(−D/τ))·e^(−(t−D)/τ) = tail·e^(−t/τ).
+                let tail = -(-d / tau).exp_m1() * (d / tau).exp();
+                ResonatorWalk {
+                    drive_s: d,
+                    support_s: support,
+                    inv_tau: 1.0 / tau,
+                    factor: (-1.0 / (fs * tau)).exp(),
+                    tail,
+                    support_x: first_at_or_above(support, fs),
+                    drive_x: first_at_or_above(d, fs),
+                }
+            })
+    }
+}
+
+/// The least non-negative `x` with `x / fs ≥ c` in floating point (`c`,
+/// `fs` positive and finite), so that for every `x ≥ 0`, `x / fs < c`
+/// exactly when `x < first_at_or_above(c, fs)`: a correctly rounded
+/// division is monotone in `x`, so the `x` that pass form an up-set and
+/// its least member is found by stepping one ulp at a time from `c·fs`
+/// (within a few ulps of it, [`least_passing`]). `None` when the inputs
+/// are out of that range or the search does not settle.
+fn first_at_or_above(c: f64, fs: f64) -> Option<f64> {
+    let ok = |v: f64| v > 0.0 && v.is_finite();
+    if !(ok(c) && ok(fs)) {
+        return None;
+    }
+    least_passing(c * fs, |x| x / fs >= c)
+}
+
+/// The least positive `x` for which `pass(x)` holds, `pass` being monotone
+/// (once true, true for every larger `x`), searched one ulp at a time from
+/// `estimate`; `None` when the estimate is not positive and finite or the
+/// boundary is more than `STEPS` ulps from it.
+fn least_passing(estimate: f64, pass: impl Fn(f64) -> bool) -> Option<f64> {
+    /// Ulps searched: the estimates are within 2–3 roundings of the
+    /// boundary, 64 is ample.
+    const STEPS: usize = 64;
+    if !(estimate > 0.0 && estimate.is_finite()) {
+        return None;
+    }
+    let up = |v: f64| f64::from_bits(v.to_bits() + 1);
+    let down = |v: f64| f64::from_bits(v.to_bits() - 1);
+    let mut x = estimate;
+    let mut steps = 0;
+    // Down while the one below still passes…
+    while x > 0.0 && pass(down(x)) {
+        x = down(x);
+        steps += 1;
+        if steps > STEPS {
+            return None;
+        }
+    }
+    // …up until `x` passes.
+    while !pass(x) {
+        x = up(x);
+        steps += 1;
+        if steps > STEPS || !x.is_finite() {
+            return None;
+        }
+    }
+    Some(x)
 }
 
 impl PulseModel {
@@ -96,6 +233,8 @@ impl PulseModel {
             rect: wf.envelope.is_rectangular(),
             len_samples: wf.support_s() * fs,
             smooth: matches!(wf.envelope, Envelope::Tapered { ramp_s } if ramp_s > 0.0),
+            walk: ResonatorWalk::new(&wf, fs),
+            flat: FlatPart::new(&wf, fs),
         }
     }
 
@@ -127,50 +266,55 @@ impl PulseModel {
 /// amplitude). Every support test is `Waveform::envelope_at`'s own
 /// comparison of `t = x/fs`, so the same samples are in and out.
 struct EnvWalk {
-    /// `Some((duration_s, support_s, 1/τ, per-sample factor, tail scale))`
-    /// for a resonator.
-    resonator: Option<(f64, f64, f64, f64, f64)>,
+    /// The model's resonator constants (`None`: evaluate per sample).
+    resonator: Option<ResonatorWalk>,
     /// `e^(−t/τ)` at the next sample (NaN before the first sample inside
     /// the support).
     q: f64,
 }
 
 impl EnvWalk {
+    #[inline(always)]
     fn new(model: &PulseModel) -> EnvWalk {
-        // (A drive longer than 600 τ would take `e^(D/τ)` near overflow and
-        // `e^(−t/τ)` into subnormals: such a pulse is evaluated per sample.)
-        let long_drive = |tau: f64| model.wf.duration_s / tau > 600.0;
-        let resonator = model
-            .wf
-            .resonator_time_constant_s()
-            .filter(|&tau| !long_drive(tau))
-            .map(|tau| {
-                let d = model.wf.duration_s;
-                let support = d + RESONATOR_TAIL_TIME_CONSTANTS * tau;
-                // After the drive stops: (1 − e^(−D/τ))·e^(−(t−D)/τ) = tail·e^(−t/τ).
-                let tail = -(-d / tau).exp_m1() * (d / tau).exp();
-                (d, support, 1.0 / tau, (-1.0 / (model.fs * tau)).exp(), tail)
-            });
         EnvWalk {
-            resonator,
+            resonator: model.walk,
             q: f64::NAN,
         }
     }
 
     #[inline(always)]
     fn next(&mut self, model: &PulseModel, x: f64) -> f64 {
-        let Some((d, support, inv_tau, factor, tail)) = self.resonator else {
+        let Some(r) = self.resonator else {
+            if let Some(f) = model.flat {
+                if x >= f.from_x && x < f.to_x && x >= 0.0 {
+                    return 1.0;
+                }
+            }
             return model.env(x);
         };
-        let t = x / model.fs;
-        if !(t >= 0.0 && t < support) {
+        // `t = x/fs` tested against the support and the drive: for `x ≥ 0`
+        // by the model's exact thresholds on `x` (no division), else (and
+        // where a threshold is missing) by dividing, as `envelope_at` does.
+        let (inside, driven) = match (x >= 0.0, r.support_x, r.drive_x) {
+            (true, Some(sx), Some(dx)) => (x < sx, x < dx),
+            _ => {
+                let t = x / model.fs;
+                (t >= 0.0 && t < r.support_s, t < r.drive_s)
+            }
+        };
+        if !inside {
             return 0.0;
         }
         if self.q.is_nan() {
-            self.q = (-t * inv_tau).exp();
+            let t = x / model.fs;
+            self.q = (-t * r.inv_tau).exp();
         }
-        let e = if t < d { 1.0 - self.q } else { tail * self.q };
-        self.q *= factor;
+        let e = if driven {
+            1.0 - self.q
+        } else {
+            r.tail * self.q
+        };
+        self.q *= r.factor;
         e
     }
 }
@@ -436,6 +580,244 @@ fn path_sums<const P: usize>(
     s
 }
 
+/// [`path_sums`] of one tone path at `tau`: the same terms added to the
+/// same sums in the same order (so the same bits), in one pass whose 21
+/// sums stay in registers, without the gather's copies. Column 0 is
+/// `e·sin`, column 1 `e·cos` (`a[1][0] += w·b1·b0`, as [`path_sums`] has it).
+#[inline(always)]
+fn one_tone_path_sums(
+    model: &PulseModel,
+    reg: &Region,
+    tau: f64,
+    lo: usize,
+    hi: usize,
+) -> PathSums {
+    let hi = hi
+        .min(reg.y.len())
+        .min(reg.w.len())
+        .min(reg.sn.len())
+        .min(reg.cn.len());
+    let lo = lo.min(hi);
+    let (y, w) = (&reg.y[lo..hi], &reg.w[lo..hi]);
+    let (sn, cn) = (&reg.sn[lo..hi], &reg.cn[lo..hi]);
+    let mut walk = EnvWalk::new(model);
+    let mut acc = ([0.0f64; 5], [[0.0f64; TREND_TERMS]; 2]);
+    let first = reg.n0 + lo as i64;
+    match reg.trend {
+        Some(tab) if tab.len() >= hi => {
+            let tab = &tab[lo..hi];
+            for j in 0..y.len() {
+                // (Every sample steps the walk, weighted or not.)
+                let e = walk.next(model, (first + j as i64) as f64 - tau);
+                let (b0, b1) = (e * sn[j], e * cn[j]);
+                if w[j] != 0.0 {
+                    one_tone_add(&mut acc, w[j], y[j], b0, b1, &tab[j]);
+                }
+            }
+        }
+        _ => {
+            for j in 0..y.len() {
+                let e = walk.next(model, (first + j as i64) as f64 - tau);
+                let (b0, b1) = (e * sn[j], e * cn[j]);
+                if w[j] != 0.0 {
+                    one_tone_add(&mut acc, w[j], y[j], b0, b1, &reg.trend_at(lo + j));
+                }
+            }
+        }
+    }
+    one_tone_sums(acc)
+}
+
+/// One path's sums while [`one_tone_path_sums`] runs: `[r0, a00, r1, a10,
+/// a11]`, then the nuisance sums of both columns.
+type OneToneAcc = ([f64; 5], [[f64; TREND_TERMS]; 2]);
+
+/// A weighted sample's terms of one tone path (columns `b0 = e·sin`,
+/// `b1 = e·cos`), added in [`path_sums`]' order.
+#[inline(always)]
+fn one_tone_add(acc: &mut OneToneAcc, w: f64, y: f64, b0: f64, b1: f64, t: &[f64; TREND_TERMS]) {
+    let (s, c) = acc;
+    let wb0 = w * b0;
+    s[0] += wb0 * y;
+    s[1] += wb0 * b0;
+    for k in 0..TREND_TERMS {
+        c[0][k] += wb0 * t[k];
+    }
+    let wb1 = w * b1;
+    s[2] += wb1 * y;
+    s[3] += wb1 * b0;
+    s[4] += wb1 * b1;
+    for k in 0..TREND_TERMS {
+        c[1][k] += wb1 * t[k];
+    }
+}
+
+/// The [`PathSums`] of one path (columns 0 and 1) from its accumulators.
+#[inline(always)]
+fn one_tone_sums(acc: OneToneAcc) -> PathSums {
+    let (s, c) = acc;
+    let mut out = PathSums {
+        a: [[0.0; 4]; 4],
+        c: [[0.0; TREND_TERMS]; 4],
+        r: [0.0; 4],
+    };
+    out.r[0] = s[0];
+    out.a[0][0] = s[1];
+    out.r[1] = s[2];
+    out.a[1][0] = s[3];
+    out.a[1][1] = s[4];
+    out.c[0] = c[0];
+    out.c[1] = c[1];
+    out
+}
+
+/// Most samples of a path's support [`FixedPath`] holds (a longer pulse
+/// refines by [`lsq`] alone: the same results, slower). A capacity, not a
+/// threshold: 2 ms of drive and a Q-15 resonator's ringing at 96 kHz is
+/// under 600.
+const FIXED_PATH_SAMPLES: usize = 1024;
+
+/// The path a two-path refinement holds while it moves the other
+/// ([`refine`]): its envelope at each sample of its support and its own
+/// sums (the columns' sums with themselves, the samples and the nuisance),
+/// which no trial delay of the other path changes.
+struct FixedPath {
+    /// Support `[lo, hi)` (region indices) and the envelope there.
+    lo: usize,
+    hi: usize,
+    env: [f64; FIXED_PATH_SAMPLES],
+    /// [`one_tone_path_sums`] of the path alone.
+    own: PathSums,
+}
+
+impl FixedPath {
+    /// The tone path at `tau` of `reg`; `None` for a chirp or a support
+    /// beyond [`FIXED_PATH_SAMPLES`].
+    fn new(model: &PulseModel, reg: &Region, tau: f64) -> Option<FixedPath> {
+        if !model.tone {
+            return None;
+        }
+        let (lo, hi) = support(model, reg, &[tau]);
+        let hi = hi.min(reg.sn.len()).min(reg.cn.len()).min(reg.w.len());
+        let lo = lo.min(hi);
+        if hi - lo > FIXED_PATH_SAMPLES {
+            return None;
+        }
+        let mut env = [0.0f64; FIXED_PATH_SAMPLES];
+        let mut walk = EnvWalk::new(model);
+        let first = reg.n0 + lo as i64;
+        for (j, e) in env[..hi - lo].iter_mut().enumerate() {
+            *e = walk.next(model, (first + j as i64) as f64 - tau);
+        }
+        Some(FixedPath {
+            lo,
+            hi,
+            env,
+            own: one_tone_path_sums(model, reg, tau, lo, hi),
+        })
+    }
+
+    /// The envelope at region index `m` (0 outside the support, where the
+    /// walk gives 0 too).
+    #[inline(always)]
+    fn env_at(&self, m: usize) -> f64 {
+        if m >= self.lo && m < self.hi {
+            self.env[m - self.lo]
+        } else {
+            0.0
+        }
+    }
+}
+
+/// [`path_sums`] of two tone paths, path `which` at `tau` and the other
+/// `fixed`: the moving path's own sums over its support
+/// ([`one_tone_path_sums`]'s terms), the fixed one's from `fixed`, and the
+/// cross sums `a[2][0]`, `a[2][1]`, `a[3][0]`, `a[3][1]`
+/// (`Σ w·b_i·b_k`, `i` of path 1, `k` of path 0, multiplied in that order)
+/// over the moving path's support. Every sum gets the same non-zero terms
+/// in the same sample order as [`path_sums`]' pass over both supports
+/// (the terms left out are products with a zero envelope), so the same
+/// bits.
+#[inline(always)]
+fn two_tone_path_sums(
+    model: &PulseModel,
+    reg: &Region,
+    tau: f64,
+    which: usize,
+    fixed: &FixedPath,
+) -> PathSums {
+    let (lo, hi) = support(model, reg, &[tau]);
+    let hi = hi
+        .min(reg.y.len())
+        .min(reg.w.len())
+        .min(reg.sn.len())
+        .min(reg.cn.len());
+    let lo = lo.min(hi);
+    let mut walk = EnvWalk::new(model);
+    let mut acc = ([0.0f64; 5], [[0.0f64; TREND_TERMS]; 2]);
+    // [a20, a21, a30, a31].
+    let mut cross = [0.0f64; 4];
+    let first = reg.n0 + lo as i64;
+    for m in lo..hi {
+        let e = walk.next(model, (first + (m - lo) as i64) as f64 - tau);
+        let (b0, b1) = (e * reg.sn[m], e * reg.cn[m]);
+        let w = reg.w[m];
+        if w != 0.0 {
+            let ef = fixed.env_at(m);
+            let (f0, f1) = (ef * reg.sn[m], ef * reg.cn[m]);
+            one_tone_add(&mut acc, w, reg.y[m], b0, b1, &reg.trend_at(m));
+            // Path 1's column times path 0's.
+            let ((p0, p1), (q0, q1)) = if which == 0 {
+                ((f0, f1), (b0, b1))
+            } else {
+                ((b0, b1), (f0, f1))
+            };
+            let wb2 = w * p0;
+            cross[0] += wb2 * q0;
+            cross[1] += wb2 * q1;
+            let wb3 = w * p1;
+            cross[2] += wb3 * q0;
+            cross[3] += wb3 * q1;
+        }
+    }
+    let mut out = fixed.own_into(which);
+    let moving = one_tone_sums(acc);
+    let at = 2 * which;
+    out.r[at] = moving.r[0];
+    out.r[at + 1] = moving.r[1];
+    out.a[at][at] = moving.a[0][0];
+    out.a[at + 1][at] = moving.a[1][0];
+    out.a[at + 1][at + 1] = moving.a[1][1];
+    out.c[at] = moving.c[0];
+    out.c[at + 1] = moving.c[1];
+    out.a[2][0] = cross[0];
+    out.a[2][1] = cross[1];
+    out.a[3][0] = cross[2];
+    out.a[3][1] = cross[3];
+    out
+}
+
+impl FixedPath {
+    /// [`PathSums`] holding only the fixed path's own sums, in the columns
+    /// of path `1 − which`.
+    fn own_into(&self, which: usize) -> PathSums {
+        let mut out = PathSums {
+            a: [[0.0; 4]; 4],
+            c: [[0.0; TREND_TERMS]; 4],
+            r: [0.0; 4],
+        };
+        let at = 2 * (1 - which);
+        out.r[at] = self.own.r[0];
+        out.r[at + 1] = self.own.r[1];
+        out.a[at][at] = self.own.a[0][0];
+        out.a[at + 1][at] = self.own.a[1][0];
+        out.a[at + 1][at + 1] = self.own.a[1][1];
+        out.c[at] = self.own.c[0];
+        out.c[at + 1] = self.own.c[1];
+        out
+    }
+}
+
 /// Region indices `[lo, hi)` outside of which every path at `taus` is 0
 /// (one sample of slack either side: the envelope itself decides the edge).
 fn support(model: &PulseModel, reg: &Region, taus: &[f64]) -> (usize, usize) {
@@ -601,7 +983,11 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
         return LsFit::FAILED;
     };
     let explained: f64 = (0..k).map(|i| x[i] * r[i]).sum();
-    finish(model, reg, taus, &x, explained, &g, yy, wsum, k)
+    let mut path_block = [[0.0f64; 4]; 4];
+    for i in 0..4 {
+        path_block[i].copy_from_slice(&g[i][..4]);
+    }
+    finish(model, reg, taus, &x, explained, &path_block, yy, wsum, k)
 }
 
 /// [`lsq`] with the nuisance: only the path rows depend on the delays, the
@@ -609,7 +995,6 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
 /// the path sums run over the paths' support only.
 fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
     let paths = taus.len().min(2);
-    let np = 2 * paths;
     let nu = reg.nuisance();
     if nu.wsum == 0.0 {
         return LsFit::FAILED;
@@ -617,10 +1002,43 @@ fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
     let (lo, hi) = support(model, reg, &taus[..paths]);
     let s = match paths {
         0 => path_sums::<0>(model, reg, taus, lo, hi),
+        1 if model.tone => one_tone_path_sums(model, reg, taus[0], lo, hi),
         1 => path_sums::<1>(model, reg, taus, lo, hi),
         _ => path_sums::<2>(model, reg, taus, lo, hi),
     };
-    let Some(x) = solve_schur(&s, np, nu) else {
+    fit_from_sums(model, reg, taus, &s, nu)
+}
+
+/// [`lsq_nuisance`] of two tone paths, the path `1 − which` being
+/// `fixed`'s: the same sums (see [`two_tone_path_sums`]), so the same fit.
+fn lsq_fixed(
+    model: &PulseModel,
+    reg: &Region,
+    taus: &[f64; 2],
+    which: usize,
+    fixed: &FixedPath,
+) -> LsFit {
+    let nu = reg.nuisance();
+    if nu.wsum == 0.0 {
+        return LsFit::FAILED;
+    }
+    let s = two_tone_path_sums(model, reg, taus[which], which, fixed);
+    fit_from_sums(model, reg, taus, &s, nu)
+}
+
+/// The rest of [`lsq_nuisance`] from its path sums: the Schur solve and
+/// [`finish`].
+#[inline(always)]
+fn fit_from_sums(
+    model: &PulseModel,
+    reg: &Region,
+    taus: &[f64],
+    s: &PathSums,
+    nu: &NuisanceGram,
+) -> LsFit {
+    let paths = taus.len().min(2);
+    let np = 2 * paths;
+    let Some(x) = solve_schur(s, np, nu) else {
         return LsFit::FAILED;
     };
     let k = np + TREND_TERMS;
@@ -631,11 +1049,7 @@ fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
     for t in 0..TREND_TERMS {
         explained += x[np + t] * nu.r[t];
     }
-    let mut g = [[0.0f64; MAX_BASIS]; MAX_BASIS];
-    for i in 0..np {
-        g[i][..=i].copy_from_slice(&s.a[i][..=i]);
-    }
-    finish(model, reg, taus, &x, explained, &g, nu.yy, nu.wsum, k)
+    finish(model, reg, taus, &x, explained, &s.a, nu.yy, nu.wsum, k)
 }
 
 /// The fit from the solved parameters `x` of `k` basis functions: the
@@ -648,7 +1062,7 @@ fn finish(
     taus: &[f64],
     x: &[f64; MAX_BASIS],
     explained: f64,
-    g: &[[f64; MAX_BASIS]; MAX_BASIS],
+    g: &[[f64; 4]; 4],
     yy: f64,
     wsum: f64,
     k: usize,
@@ -983,10 +1397,19 @@ pub(crate) fn refine(
     lo: f64,
     hi: f64,
 ) -> (f64, LsFit) {
+    // Two paths: the one held is tabulated once for all trial delays.
+    let fixed = if paths == 2 && which < 2 {
+        FixedPath::new(model, reg, taus[1 - which])
+    } else {
+        None
+    };
     let eval = |t: f64| {
         let mut tt = taus;
         tt[which] = t;
-        lsq(model, reg, &tt[..paths], true)
+        match &fixed {
+            Some(f) => lsq_fixed(model, reg, &tt, which, f),
+            None => lsq(model, reg, &tt[..paths], true),
+        }
     };
     if model.tone && model.rect {
         // Piecewise constant: breakpoints where a sample crosses an edge,
@@ -1275,7 +1698,92 @@ mod tests {
             return LsFit::FAILED;
         };
         let explained: f64 = (0..k).map(|i| x[i] * r[i]).sum();
-        finish(model, reg, taus, &x, explained, &g, yy, wsum, k)
+        let mut path_block = [[0.0f64; 4]; 4];
+        for i in 0..4 {
+            path_block[i].copy_from_slice(&g[i][..4]);
+        }
+        finish(model, reg, taus, &x, explained, &path_block, yy, wsum, k)
+    }
+
+    /// The tone paths' specialised sums (one path in one pass; two with
+    /// one held by [`FixedPath`]) are [`path_sums`]' to the bit, with and
+    /// without the nuisance table, and so are the fits.
+    #[test]
+    fn specialised_sums_are_the_generic_sums_bit_for_bit() {
+        use crate::rng::Rng;
+        let mut rng = Rng::new(2026);
+        let same = |a: &PathSums, b: &PathSums, what: &str| {
+            for i in 0..4 {
+                assert_eq!(a.r[i].to_bits(), b.r[i].to_bits(), "r[{i}] {what}");
+                for k in 0..4 {
+                    assert_eq!(
+                        a.a[i][k].to_bits(),
+                        b.a[i][k].to_bits(),
+                        "a[{i}][{k}] {what}"
+                    );
+                }
+                for k in 0..TREND_TERMS {
+                    assert_eq!(
+                        a.c[i][k].to_bits(),
+                        b.c[i][k].to_bits(),
+                        "c[{i}][{k}] {what}"
+                    );
+                }
+            }
+        };
+        let shapes = [
+            Waveform::default(),
+            Waveform::default().with_ramps(100e-6),
+            Waveform::default().with_envelope(Envelope::Resonator { q: 3.6 }),
+            Waveform::default().with_envelope(Envelope::Resonator { q: 12.0 }),
+        ];
+        for (si, wf) in shapes.into_iter().enumerate() {
+            for fs in [40_000.0, 96_000.0] {
+                let model = PulseModel::new(wf, fs);
+                let ds = model.len_samples.ceil() as usize;
+                let len = 2 * ds + 40;
+                let y: Vec<f64> = (0..len).map(|_| rng.gaussian()).collect();
+                let w: Vec<f64> = (0..len)
+                    .map(|m| if m % 13 == 4 { 0.0 } else { 1.0 })
+                    .collect();
+                let sn: Vec<f64> = (0..len).map(|m| (model.omega * m as f64).sin()).collect();
+                let cn: Vec<f64> = (0..len).map(|m| (model.omega * m as f64).cos()).collect();
+                let tab: Vec<[f64; TREND_TERMS]> = (0..len).map(|m| trend(m, len)).collect();
+                for tabulated in [false, true] {
+                    let mut reg = Region::new(&y, &w, 0.0, &sn, &cn);
+                    reg.n0 = 3;
+                    let reg = if tabulated { reg.with_trend(&tab) } else { reg };
+                    for _ in 0..20 {
+                        let t1 = rng.uniform_in(-3.0, (ds / 2) as f64);
+                        let t2 = t1 + rng.uniform_in(0.5, ds as f64 + 10.0);
+                        let what = format!("shape {si} fs {fs} tab {tabulated} {t1} {t2}");
+                        let (lo, hi) = support(&model, &reg, &[t1]);
+                        same(
+                            &one_tone_path_sums(&model, &reg, t1, lo, hi),
+                            &path_sums::<1>(&model, &reg, &[t1], lo, hi),
+                            &what,
+                        );
+                        let (lo, hi) = support(&model, &reg, &[t1, t2]);
+                        let generic = path_sums::<2>(&model, &reg, &[t1, t2], lo, hi);
+                        for which in 0..2 {
+                            let taus = [t1, t2];
+                            let fixed = FixedPath::new(&model, &reg, taus[1 - which]).unwrap();
+                            same(
+                                &two_tone_path_sums(&model, &reg, taus[which], which, &fixed),
+                                &generic,
+                                &format!("{what} which {which}"),
+                            );
+                            let (f, o) = (
+                                lsq_fixed(&model, &reg, &taus, which, &fixed),
+                                lsq(&model, &reg, &taus, true),
+                            );
+                            assert_eq!(f.rss.to_bits(), o.rss.to_bits(), "{what}");
+                            assert_eq!(f.phase[1].to_bits(), o.phase[1].to_bits(), "{what}");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
@@ -1343,6 +1851,63 @@ mod tests {
                     for i in 0..2 * taus.len() + TREND_TERMS {
                         assert!((f.coef[i] - o.coef[i]).abs() <= 1e-7, "{what}");
                     }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn support_thresholds_reproduce_the_division() {
+        let down = |v: f64| f64::from_bits(v.to_bits() - 1);
+        for q in [1.0, 3.0, 3.6438130563757896, 8.0, 15.0] {
+            for fs in [40_000.0, 48_000.0, 96_000.0, 44_100.0] {
+                let wf = Waveform::default().with_envelope(Envelope::Resonator { q });
+                let r = ResonatorWalk::new(&wf, fs).expect("a resonator walks");
+                for (c, th) in [(r.support_s, r.support_x), (r.drive_s, r.drive_x)] {
+                    let x = th.expect("the threshold is found");
+                    assert!(x / fs >= c && down(x) / fs < c, "Q {q} fs {fs} c {c}");
+                    // Every `n − τ` near the boundary compares the same way.
+                    for k in 0..2000 {
+                        let tau = 1234.0 + k as f64 * 0.000_731 - 0.7;
+                        let n = (x + tau).floor();
+                        for m in [n - 1.0, n, n + 1.0] {
+                            let xm = m - tau;
+                            assert_eq!(xm / fs < c, xm < x, "Q {q} fs {fs} x {xm}");
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(first_at_or_above(0.0, 40_000.0), None);
+        assert_eq!(first_at_or_above(1e-3, f64::INFINITY), None);
+    }
+
+    /// The flat part's thresholds give the envelope's own value to the bit,
+    /// at and around every boundary.
+    #[test]
+    fn flat_part_walk_is_the_envelope_to_the_bit() {
+        let up = |v: f64| f64::from_bits(v.to_bits() + 1);
+        let down = |v: f64| f64::from_bits(v.to_bits() - 1);
+        for wf in [
+            Waveform::default(),
+            Waveform::default().with_ramps(50e-6),
+            Waveform::default().with_ramps(100e-6),
+            Waveform::default().with_ramps(300e-6),
+        ] {
+            for fs in [40_000.0, 44_100.0, 48_000.0, 96_000.0] {
+                let model = PulseModel::new(wf, fs);
+                let f = model.flat.expect("a flat part");
+                let mut xs: Vec<f64> = (0..4000).map(|k| k as f64 * 0.0217 - 3.0).collect();
+                for b in [f.from_x, f.to_x] {
+                    xs.extend([b, up(b), up(up(b))]);
+                    if b > 0.0 {
+                        xs.extend([down(down(b)), down(b)]);
+                    }
+                }
+                for x in xs {
+                    let mut walk = EnvWalk::new(&model);
+                    let (e, o) = (walk.next(&model, x), model.env(x));
+                    assert_eq!(e.to_bits(), o.to_bits(), "fs {fs} x {x}: {e} vs {o}");
                 }
             }
         }
