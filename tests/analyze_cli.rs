@@ -526,3 +526,43 @@ fn wider_recorder_files_need_channels() {
         assert!(e.contains("--channels") && e.contains(what), "{e}");
     }
 }
+
+/// `-o` onto an existing device or pipe writes into it: renaming the
+/// spooled rows onto it (as onto a regular file) would replace it with a
+/// regular file (`-o /dev/null` once turned this machine's `/dev/null` into
+/// one). A FIFO stands in for the device: it must stay a FIFO and carry
+/// exactly the rows stdout gets.
+#[cfg(unix)]
+#[test]
+fn output_onto_a_pipe_writes_into_it() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tmp_dir("fifo");
+    let path = dir.join("cap.wav");
+    write_wav(&path, &capture(), 16, false, 3, FS);
+    let p = path.to_str().unwrap();
+    let fifo = dir.join("rows.fifo");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("mkfifo unavailable: skipped");
+        return;
+    }
+    let want = run(&[p]);
+    assert!(want.status.success(), "{}", stderr(&want));
+    // Opening the read end waits for a writer (forever, if the run
+    // replaced the FIFO instead: so the type is checked first).
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    let status = bin()
+        .args(["analyze", p, "-o", fifo.to_str().unwrap()])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert!(
+        std::fs::metadata(&fifo).unwrap().file_type().is_fifo(),
+        "the FIFO was replaced"
+    );
+    assert_eq!(reader.join().unwrap(), want.stdout);
+}

@@ -4,7 +4,8 @@
 //! Raw arguments become validated [`Settings`] before any work; the capture's
 //! header (channels, sample rate, encoding, length) is validated before any
 //! output exists; rows go to a temporary file that is renamed onto `-o FILE`
-//! (or copied to stdout) only when the whole capture was analysed, so a
+//! (copied into it when FILE is an existing device or pipe, or copied to
+//! stdout) only when the whole capture was analysed, so a
 //! failure never leaves partial output. The file is streamed in blocks of
 //! reused buffers: memory does not grow with its length.
 
@@ -419,6 +420,17 @@ fn analyze(s: &Settings) -> CliResult {
 
     // 2. The output, in a temporary file until everything succeeded.
     let (tmp, out_name) = match &s.output {
+        // An existing device or pipe (`-o /dev/null`, a FIFO): renaming a
+        // file onto it would replace the device with a regular file, so
+        // the rows are spooled unlinked and copied into it at the end.
+        Some(path) if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) => (
+            Spool::Device(
+                tempfile::tempfile()
+                    .map_err(|e| CliError::new(format!("cannot create a temporary file: {e}")))?,
+                path.clone(),
+            ),
+            path.display().to_string(),
+        ),
         Some(path) => {
             let dir = match path.parent() {
                 Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -637,13 +649,15 @@ enum Spool {
     Named(tempfile::NamedTempFile),
     /// Unlinked, copied to stdout at the end.
     Anonymous(File),
+    /// Unlinked, copied into an existing device or pipe at the end.
+    Device(File, PathBuf),
 }
 
 impl Spool {
     fn file(&self) -> &File {
         match self {
             Spool::Named(t) => t.as_file(),
-            Spool::Anonymous(f) => f,
+            Spool::Anonymous(f) | Spool::Device(f, _) => f,
         }
     }
 
@@ -661,6 +675,12 @@ impl Spool {
                 let mut lock = stdout.lock();
                 io::copy(&mut f, &mut lock)?;
                 lock.flush()
+            }
+            Spool::Device(mut f, path) => {
+                f.rewind()?;
+                let mut target = std::fs::OpenOptions::new().write(true).open(path)?;
+                io::copy(&mut f, &mut target)?;
+                target.flush()
             }
         }
     }
