@@ -342,6 +342,16 @@ pub(crate) fn censored_delay(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The samples `y` (weights `w`) of a converter saturating at ±1.
+    fn at_full_scale<'a>(y: &'a [f64], w: &'a [f64], sigma: f64) -> Censored<'a> {
+        Censored {
+            y,
+            w,
+            clip: 1.0,
+            sigma,
+        }
+    }
     use crate::ranging::fit::{refine, Region};
     use crate::rng::Rng;
     use crate::waveform::{Envelope, Waveform};
@@ -414,12 +424,7 @@ mod tests {
         let mut rng = Rng::new(3);
         let y = capture(&wf, 70, 10.3, 0.7, 3.0, 0.02, &mut rng);
         let w = vec![1.0; y.len()];
-        let data = Censored {
-            y: &y,
-            w: &w,
-            clip: 1.0,
-            sigma: 0.02,
-        };
+        let data = at_full_scale(&y, &w, 0.02);
         assert!(data.saturated() > 10);
         // Away from the truth, so every kind of sample has a sizeable score.
         let tau = 10.45;
@@ -461,12 +466,7 @@ mod tests {
         let y = capture(&wf, 80, 12.6, -1.2, 0.5, 0.01, &mut rng);
         let ls = least_squares(&model, &y, 12.6);
         let w = vec![1.0; y.len()];
-        let data = Censored {
-            y: &y,
-            w: &w,
-            clip: 1.0,
-            sigma: 0.01,
-        };
+        let data = at_full_scale(&y, &w, 0.01);
         assert_eq!(data.saturated(), 0);
         assert_eq!(censored_refine(&model, &data, &ls), None);
         // And the least-squares fit is the censored likelihood's maximum
@@ -485,12 +485,7 @@ mod tests {
         let y = capture(&wf, 80, 12.6, 0.3, 3.0, 0.01, &mut rng);
         let ls = least_squares(&model, &y, 12.6);
         let w = vec![1.0; y.len()];
-        let data = Censored {
-            y: &y,
-            w: &w,
-            clip: 1.0,
-            sigma: 0.01,
-        };
+        let data = at_full_scale(&y, &w, 0.01);
         assert!(data.saturated() > 0);
         assert_eq!(censored_refine(&model, &data, &ls), None);
     }
@@ -519,12 +514,7 @@ mod tests {
                 let y = capture(&wf, len, tau, phase, peak, sigma, &mut rng);
                 let ls = least_squares(&model, &y, tau.round());
                 let w = vec![1.0; len];
-                let data = Censored {
-                    y: &y,
-                    w: &w,
-                    clip: 1.0,
-                    sigma,
-                };
+                let data = at_full_scale(&y, &w, sigma);
                 let ml = censored_refine(&model, &data, &ls).expect("saturated samples");
                 ls_sq += (ls.tau - tau).powi(2);
                 ml_sq += (ml.tau - tau).powi(2);
@@ -559,12 +549,7 @@ mod tests {
         let y = capture(&wf, 80, 12.2, 2.0, 2.5, 0.01, &mut rng);
         let ls = least_squares(&model, &y, 12.0);
         let w = vec![1.0; y.len()];
-        let data = Censored {
-            y: &y,
-            w: &w,
-            clip: 1.0,
-            sigma: 0.01,
-        };
+        let data = at_full_scale(&y, &w, 0.01);
         let a = censored_refine(&model, &data, &ls).unwrap();
         assert_eq!(Some(a), censored_refine(&model, &data, &ls));
         let ll = |p: &PathFit| {

@@ -339,6 +339,17 @@ pub(crate) struct Region<'a> {
 }
 
 impl<'a> Region<'a> {
+    /// `[lo, hi)` cut to the samples, weights and carrier tables the region
+    /// holds (`lo ≤ hi`).
+    fn within_tables(&self, lo: usize, hi: usize) -> (usize, usize) {
+        let hi = hi
+            .min(self.y.len())
+            .min(self.w.len())
+            .min(self.sn.len())
+            .min(self.cn.len());
+        (lo.min(hi), hi)
+    }
+
     pub fn new(
         y: &'a [f64],
         w: &'a [f64],
@@ -592,12 +603,7 @@ fn one_tone_path_sums(
     lo: usize,
     hi: usize,
 ) -> PathSums {
-    let hi = hi
-        .min(reg.y.len())
-        .min(reg.w.len())
-        .min(reg.sn.len())
-        .min(reg.cn.len());
-    let lo = lo.min(hi);
+    let (lo, hi) = reg.within_tables(lo, hi);
     let (y, w) = (&reg.y[lo..hi], &reg.w[lo..hi]);
     let (sn, cn) = (&reg.sn[lo..hi], &reg.cn[lo..hi]);
     let mut walk = EnvWalk::new(model);
@@ -747,12 +753,7 @@ fn two_tone_path_sums(
     fixed: &FixedPath,
 ) -> PathSums {
     let (lo, hi) = support(model, reg, &[tau]);
-    let hi = hi
-        .min(reg.y.len())
-        .min(reg.w.len())
-        .min(reg.sn.len())
-        .min(reg.cn.len());
-    let lo = lo.min(hi);
+    let (lo, hi) = reg.within_tables(lo, hi);
     let mut walk = EnvWalk::new(model);
     let mut acc = ([0.0f64; 5], [[0.0f64; TREND_TERMS]; 2]);
     // [a20, a21, a30, a31].
