@@ -376,7 +376,7 @@ impl Decider {
                 r1 - 1.0,
                 (r1 + 1.0).min(r2 - d),
             );
-            let (t2, _) = refine(
+            let (mut t2, _) = refine(
                 &self.pulse.model,
                 &reg,
                 [t, r2],
@@ -385,7 +385,7 @@ impl Decider {
                 (r2 - 1.0).max(t + d),
                 r2 + 1.0,
             );
-            let (t, f) = refine(
+            let (mut t, mut f) = refine(
                 &self.pulse.model,
                 &reg,
                 [t, t2],
@@ -394,6 +394,57 @@ impl Decider {
                 r1 - 1.0,
                 (r1 + 1.0).min(t2 - d),
             );
+            // The brackets are the grid's pair ± 1 sample. A slowly rising
+            // pulse (a resonator, Q ≥ 6) with its echo can put the
+            // continuous optimum beyond them: the start then sits on the
+            // bracket's edge, the same 0.3–1.7 samples from the truth on
+            // many noise seeds (Q 9 at 18.6 dB, echo −0.9 at 9 samples: 8
+            // of 10 seeds at one of four integer starts). Measured on the full sweep
+            // (seed 1): overhead p95 8.45 → 6.30 cm, all classes 10.28 →
+            // 9.84 cm.
+            // The brackets move a sample at a time while the start is on
+            // an edge and stays among the grid's starts (the loaded
+            // region covers those, `Spans::two_path_region`), at most
+            // `lead_len` samples; the echo's never beyond its grid
+            // delay + 1 (the region is cut there).
+            let mut c1 = r1;
+            let lo_start = lo1 as f64;
+            let hi_start = (r0 + self.pulse.lead_len) as f64;
+            for _ in 0..self.pulse.lead_len {
+                let hi_t = (c1 + 1.0).min(t2 - d);
+                let step = if t - (c1 - 1.0) < BRACKET_EDGE_SAMPLES && c1 - 1.0 > lo_start {
+                    -1.0
+                } else if hi_t - t < BRACKET_EDGE_SAMPLES && hi_t == c1 + 1.0 && c1 + 1.0 < hi_start
+                {
+                    1.0
+                } else {
+                    break;
+                };
+                c1 += step;
+                let (t2n, _) = refine(
+                    &self.pulse.model,
+                    &reg,
+                    [t, t2],
+                    2,
+                    1,
+                    (t2 - 1.0).max(t + d),
+                    (t2 + 1.0).min(r2 + 1.0),
+                );
+                t2 = t2n;
+                let (tn, fnew) = refine(
+                    &self.pulse.model,
+                    &reg,
+                    [t, t2],
+                    2,
+                    0,
+                    c1 - 1.0,
+                    (c1 + 1.0).min(t2 - d),
+                );
+                if fnew.rss.is_nan() || fnew.rss >= f.rss {
+                    break;
+                }
+                (t, f) = (tn, fnew);
+            }
             (t, (f, t2))
         };
         let (fit, r2) = fit;

@@ -110,6 +110,11 @@ pub(super) const DIRECT_SHARE_EMPIRICAL: f64 = 0.2;
 /// 0.27 %).
 pub(super) const GRID_TIE: f64 = 9.0;
 
+/// A refined start this close to its bracket's edge, samples, sits on it
+/// (the delay search converges to 1e-6 of a sample, `fit::refine`): the
+/// optimum lies beyond, and the bracket moves.
+pub(super) const BRACKET_EDGE_SAMPLES: f64 = 1e-3;
+
 /// Least drop in residual, in units of σ², for which a two-path fit
 /// replaces an accepted single path whose residual is above the noise:
 /// twice the 1e-4 quantile of χ² with 4 degrees of freedom (23.5; the
