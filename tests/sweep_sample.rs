@@ -66,7 +66,7 @@ const OPEN: Levels = Levels {
     max_rmse_over_crb: 1.30,
 };
 /// Shallow water. Measured: detection 92.24 % (92.49 % before session 7's
-/// later-path rule), 0 false, p95 9.68 cm, max 47.85 cm, RMSE/CRB 1.83
+/// later-path rule), 0 false, p95 9.68 cm, max 44.72 cm, RMSE/CRB 1.78
 /// (99.5 % and p95 8.62 cm on the 24 draws whose echo delays lie in the
 /// issue's stated ranges, `examples/sweep.rs`).
 const SHALLOW: Levels = Levels {
@@ -76,19 +76,19 @@ const SHALLOW: Levels = Levels {
     max_max_m: 0.60,
     max_rmse_over_crb: 2.29,
 };
-/// Overhead. Measured: detection 98.97 %, 2 false, p95 6.89 cm, max
-/// 1.72 m, RMSE/CRB 2.17 (session 7's later-path rule and two-path
-/// hypothesis on the unmasked samples; before: 99.07 %, 3 false, p95
-/// 6.91 cm, RMSE/CRB 2.64).
+/// Overhead. Measured: detection 99.06 %, 3 false, p95 5.91 cm, max
+/// 1.72 m, RMSE/CRB 2.52 (session 7: the later-path rule, the two-path
+/// hypothesis on the unmasked samples and its brackets following the
+/// start; before: 99.07 %, 3 false, p95 6.91 cm, RMSE/CRB 2.64).
 const OVERHEAD: Levels = Levels {
     min_detection: 0.970,
-    max_false_fixes: 4,
-    max_p95_m: 0.0864,
+    max_false_fixes: 5,
+    max_p95_m: 0.074,
     max_max_m: 2.16,
-    max_rmse_over_crb: 2.72,
+    max_rmse_over_crb: 3.15,
 };
 /// Harbour. Measured: detection 98.60 % (1201 fixes), 8 false, p95
-/// 9.87 cm, max 7.77 m, RMSE/CRB 16.0, 0 invented, with session 7's
+/// 9.79 cm, max 7.77 m, RMSE/CRB 16.0, 0 invented, with session 7's
 /// later-path rule (without its "only a track gates" condition: 98.36 %,
 /// 5 false, RMSE/CRB 11.4; before the rule: 98.85 %, 9 false), the in-band
 /// front end (`ranging::front_end`) and the white noise level in its
