@@ -76,7 +76,7 @@ const SHALLOW: Levels = Levels {
     max_max_m: 0.60,
     max_rmse_over_crb: 2.29,
 };
-/// Overhead. Measured: detection 99.06 %, 3 false, p95 5.91 cm, max
+/// Overhead. Measured: detection 99.07 %, 3 false, p95 5.91 cm, max
 /// 1.72 m, RMSE/CRB 2.52 (session 7: the later-path rule, the two-path
 /// hypothesis on the unmasked samples and its brackets following the
 /// start; before: 99.07 %, 3 false, p95 6.91 cm, RMSE/CRB 2.64).
