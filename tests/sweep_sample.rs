@@ -65,7 +65,7 @@ const OPEN: Levels = Levels {
     max_max_m: 0.205,
     max_rmse_over_crb: 1.30,
 };
-/// Shallow water. Measured: detection 92.24 % (92.49 % before session 7's
+/// Shallow water. Measured: detection 92.17 % (92.49 % before session 7's
 /// later-path rule), 0 false, p95 9.68 cm, max 44.72 cm, RMSE/CRB 1.78
 /// (99.5 % and p95 8.62 cm on the 24 draws whose echo delays lie in the
 /// issue's stated ranges, `examples/sweep.rs`).
@@ -88,7 +88,7 @@ const OVERHEAD: Levels = Levels {
     max_rmse_over_crb: 3.15,
 };
 /// Harbour. Measured: detection 98.60 % (1201 fixes), 8 false, p95
-/// 9.79 cm, max 7.77 m, RMSE/CRB 16.0, 0 invented, with session 7's
+/// 9.79 cm, max 7.77 m, RMSE/CRB 15.96, 0 invented, with session 7's
 /// later-path rule (without its "only a track gates" condition: 98.36 %,
 /// 5 false, RMSE/CRB 11.4; before the rule: 98.85 %, 9 false), the in-band
 /// front end (`ranging::front_end`) and the white noise level in its
