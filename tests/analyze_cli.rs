@@ -37,10 +37,15 @@ fn tmp_dir(name: &str) -> PathBuf {
 
 /// The true range of channel `c` for ping `k` (None: dropped).
 fn truth(k: usize, c: usize) -> Option<f64> {
+    truth_with_outlier(k, c, OUTLIER_PING)
+}
+
+/// [`truth`] with the outlier on ping `outlier`.
+fn truth_with_outlier(k: usize, c: usize, outlier: usize) -> Option<f64> {
     if k == DROPPED_PING {
         return None;
     }
-    if k == OUTLIER_PING && c == 0 {
+    if k == outlier && c == 0 {
         return Some(OUTLIER_RHO1_M);
     }
     Some(RANGES_M[c])
@@ -49,6 +54,11 @@ fn truth(k: usize, c: usize) -> Option<f64> {
 /// Interleaved samples, full scale ±1: 1 ms 10 kHz pulses (amplitude 0.5,
 /// random phase per ping and channel) plus white noise (σ = 0.01, SNR 31 dB).
 fn capture() -> Vec<f64> {
+    capture_with_outlier(OUTLIER_PING)
+}
+
+/// [`capture`] with the outlier on ping `outlier`.
+fn capture_with_outlier(outlier: usize) -> Vec<f64> {
     let w = Waveform::default();
     let frames = (DURATION_S * f64::from(FS)) as usize;
     let mut x = vec![0.0; frames * 3];
@@ -58,7 +68,9 @@ fn capture() -> Vec<f64> {
     }
     for k in 0..40 {
         for c in 0..3 {
-            let Some(r) = truth(k, c) else { continue };
+            let Some(r) = truth_with_outlier(k, c, outlier) else {
+                continue;
+            };
             let phase = rng.uniform_in(0.0, std::f64::consts::TAU);
             let start_s = k as f64 * T_S + r / C_M_PER_S;
             let n0 = (start_s * f64::from(FS)).floor() as usize;
@@ -565,4 +577,34 @@ fn output_onto_a_pipe_writes_into_it() {
         "the FIFO was replaced"
     );
     assert_eq!(reader.join().unwrap(), want.stdout);
+}
+
+/// The later-path gate (`--max-range-rate`): channel A 1.5 m later than its
+/// track on ping 7, after pings all three channels agreed on, is a later
+/// path and reported missing by default; with the gate off it is reported
+/// as measured and the triangle check rejects the triple.
+#[test]
+fn a_later_arrival_off_the_track_is_missing_unless_the_gate_is_off() {
+    let dir = tmp_dir("rate");
+    let path = dir.join("cap.wav");
+    write_wav(&path, &capture_with_outlier(7), 16, false, 3, FS);
+    let p = path.to_str().unwrap();
+    let on = parse_csv(&stdout(&run(&[p])));
+    assert_eq!(on[7].rho[0], None);
+    assert_eq!(on[7].reason, "missing");
+    let off = parse_csv(&stdout(&run(&[p, "--max-range-rate", "0"])));
+    let r = off[7].rho[0].expect("measured with the gate off");
+    assert!((r - OUTLIER_RHO1_M).abs() < 0.03, "{r}");
+    assert_eq!(off[7].reason, "triangle");
+    // Every other ping is the same either way.
+    for k in (0..PINGS).filter(|&k| k != 7) {
+        assert_eq!(on[k].rho, off[k].rho, "ping {k}");
+    }
+    let bad = run(&[p, "--max-range-rate=-2"]);
+    assert!(!bad.status.success());
+    assert!(
+        stderr(&bad).contains("--max-range-rate"),
+        "{}",
+        stderr(&bad)
+    );
 }

@@ -113,7 +113,17 @@ pub struct Args {
     /// gate's lower threshold (docs/ranging.md, "Track-gated detection").
     #[arg(long, value_enum, default_value_t = OnOff::Off)]
     pub gate: OnOff,
+    /// Later-path gate: the fastest the range to the UUV can grow, m/s
+    /// (the UUV's and the buoy's speeds added; a track's own rate is added
+    /// to it). An arrival later than its channel's track allows is a later
+    /// path (a bottom echo) and is reported missing; 0 turns the gate off
+    /// (docs/ranging.md, "Continuity gate").
+    #[arg(long, value_name = "M_PER_S", default_value_t = DEFAULT_MAX_RANGE_RATE_M_PER_S)]
+    pub max_range_rate: f64,
 }
+
+/// `--max-range-rate`'s default: the core's (`DetectionConfig`).
+const DEFAULT_MAX_RANGE_RATE_M_PER_S: f64 = 4.0;
 
 /// A feature switch.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -178,6 +188,12 @@ impl Settings {
     /// Checks every argument; the capture itself is checked when opened.
     pub fn from_args(a: Args) -> Result<Settings, CliError> {
         let first_emission_s = finite("--first-emission", a.first_emission, "s")?;
+        let max_range_rate = finite("--max-range-rate", a.max_range_rate, "m/s")?;
+        if max_range_rate < 0.0 {
+            return Err(CliError::new(format!(
+                "--max-range-rate {max_range_rate} m/s must be 0 (off) or positive"
+            )));
+        }
         let interval_s = finite("--interval", a.interval, "s")?;
         if interval_s <= 0.0 {
             return Err(CliError::new(format!(
@@ -252,6 +268,10 @@ impl Settings {
             waveform,
             gate: tracking_buoy::ranging::GateConfig {
                 enabled: a.gate == OnOff::On,
+                ..Default::default()
+            },
+            detection: tracking_buoy::ranging::DetectionConfig {
+                max_range_rate_m_per_s: max_range_rate,
                 ..Default::default()
             },
             ..RangingConfig::default()
@@ -766,6 +786,27 @@ mod tests {
         let s = settings(&["--depth", "25", "--interval", "0.5"]).unwrap();
         assert!((s.check.vertical_separation_m().unwrap() - 24.7).abs() < 1e-12);
         assert_eq!(s.ranging.window_len_s, 0.5);
+    }
+
+    #[test]
+    fn max_range_rate_reaches_the_core_and_is_checked() {
+        let core_default = tracking_buoy::ranging::DetectionConfig::default();
+        assert_eq!(
+            DEFAULT_MAX_RANGE_RATE_M_PER_S,
+            core_default.max_range_rate_m_per_s
+        );
+        let d = settings(&[]).unwrap().ranging.detection;
+        assert_eq!(d, core_default);
+        let off = settings(&["--max-range-rate", "0"]).unwrap();
+        assert_eq!(off.ranging.detection.max_range_rate_m_per_s, 0.0);
+        for bad in [
+            "--max-range-rate=-1",
+            "--max-range-rate=nan",
+            "--max-range-rate=inf",
+        ] {
+            let e = settings(&[bad]).unwrap_err().to_string();
+            assert!(e.contains("--max-range-rate"), "{bad}: {e}");
+        }
     }
 
     #[test]
