@@ -118,12 +118,13 @@ pub struct Args {
     /// to it). An arrival later than its channel's track allows is a later
     /// path (a bottom echo) and is reported missing; 0 turns the gate off
     /// (docs/ranging.md, "Continuity gate").
-    #[arg(long, value_name = "M_PER_S", default_value_t = DEFAULT_MAX_RANGE_RATE_M_PER_S)]
+    #[arg(
+        long,
+        value_name = "M_PER_S",
+        default_value_t = tracking_buoy::ranging::DetectionConfig::default().max_range_rate_m_per_s
+    )]
     pub max_range_rate: f64,
 }
-
-/// `--max-range-rate`'s default: the core's (`DetectionConfig`).
-const DEFAULT_MAX_RANGE_RATE_M_PER_S: f64 = 4.0;
 
 /// A feature switch.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -443,14 +444,9 @@ fn analyze(s: &Settings) -> CliResult {
         // An existing device or pipe (`-o /dev/null`, a FIFO): renaming a
         // file onto it would replace the device with a regular file, so
         // the rows are spooled unlinked and copied into it at the end.
-        Some(path) if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) => (
-            Spool::Device(
-                tempfile::tempfile()
-                    .map_err(|e| CliError::new(format!("cannot create a temporary file: {e}")))?,
-                path.clone(),
-            ),
-            path.display().to_string(),
-        ),
+        Some(path) if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) => {
+            (Spool::Device(unlinked()?), path.display().to_string())
+        }
         Some(path) => {
             let dir = match path.parent() {
                 Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -468,13 +464,7 @@ fn analyze(s: &Settings) -> CliResult {
                 })?;
             (Spool::Named(tmp), path.display().to_string())
         }
-        None => (
-            Spool::Anonymous(
-                tempfile::tempfile()
-                    .map_err(|e| CliError::new(format!("cannot create a temporary file: {e}")))?,
-            ),
-            "stdout".to_string(),
-        ),
+        None => (Spool::Anonymous(unlinked()?), "stdout".to_string()),
     };
     let out_err = |e: io::Error| CliError::new(format!("{out_name}: cannot write: {e}"));
     let mut rows = RowWriter {
@@ -669,15 +659,27 @@ enum Spool {
     Named(tempfile::NamedTempFile),
     /// Unlinked, copied to stdout at the end.
     Anonymous(File),
-    /// Unlinked, copied into an existing device or pipe at the end.
-    Device(File, PathBuf),
+    /// Unlinked, copied into the `-o` device or pipe at the end.
+    Device(File),
+}
+
+/// An unlinked temporary file to spool rows in.
+fn unlinked() -> Result<File, CliError> {
+    tempfile::tempfile().map_err(|e| CliError::new(format!("cannot create a temporary file: {e}")))
+}
+
+/// The spooled rows of `f`, from its start, into `out`.
+fn copy_spool(f: &mut File, out: &mut impl Write) -> io::Result<()> {
+    f.rewind()?;
+    io::copy(f, out)?;
+    out.flush()
 }
 
 impl Spool {
     fn file(&self) -> &File {
         match self {
             Spool::Named(t) => t.as_file(),
-            Spool::Anonymous(f) | Spool::Device(f, _) => f,
+            Spool::Anonymous(f) | Spool::Device(f) => f,
         }
     }
 
@@ -689,19 +691,14 @@ impl Spool {
                 }
                 Ok(())
             }
-            Spool::Anonymous(mut f) => {
-                f.rewind()?;
-                let stdout = io::stdout();
-                let mut lock = stdout.lock();
-                io::copy(&mut f, &mut lock)?;
-                lock.flush()
-            }
-            Spool::Device(mut f, path) => {
-                f.rewind()?;
-                let mut target = std::fs::OpenOptions::new().write(true).open(path)?;
-                io::copy(&mut f, &mut target)?;
-                target.flush()
-            }
+            Spool::Anonymous(mut f) => copy_spool(&mut f, &mut io::stdout().lock()),
+            Spool::Device(mut f) => match output {
+                Some(path) => copy_spool(
+                    &mut f,
+                    &mut std::fs::OpenOptions::new().write(true).open(path)?,
+                ),
+                None => Ok(()),
+            },
         }
     }
 }
@@ -791,10 +788,6 @@ mod tests {
     #[test]
     fn max_range_rate_reaches_the_core_and_is_checked() {
         let core_default = tracking_buoy::ranging::DetectionConfig::default();
-        assert_eq!(
-            DEFAULT_MAX_RANGE_RATE_M_PER_S,
-            core_default.max_range_rate_m_per_s
-        );
         let d = settings(&[]).unwrap().ranging.detection;
         assert_eq!(d, core_default);
         let off = settings(&["--max-range-rate", "0"]).unwrap();

@@ -169,7 +169,7 @@ fn mean_and_gradient(
     grad[2] = v;
     let t = trend(m, len);
     grad[3..].copy_from_slice(&t);
-    ab[0] * u + ab[1] * v + t.iter().zip(nuisance).map(|(t, c)| t * c).sum::<f64>()
+    model_mean(ab, u, v, &t, nuisance)
 }
 
 /// The model mean at region index `m` ([`mean_and_gradient`]'s, without
@@ -183,7 +183,19 @@ fn mean(
     nuisance: &[f64; TREND_TERMS],
 ) -> f64 {
     let (u, v) = model.uv(m as f64 - tau);
-    let t = trend(m, len);
+    model_mean(ab, u, v, &trend(m, len), nuisance)
+}
+
+/// `μ = a·u + b·v + Σ c_k T_k`: the path's basis values `u, v` and the
+/// nuisance basis `t` at one sample, combined.
+#[inline(always)]
+fn model_mean(
+    ab: [f64; 2],
+    u: f64,
+    v: f64,
+    t: &[f64; TREND_TERMS],
+    nuisance: &[f64; TREND_TERMS],
+) -> f64 {
     ab[0] * u + ab[1] * v + t.iter().zip(nuisance).map(|(t, c)| t * c).sum::<f64>()
 }
 

@@ -95,13 +95,14 @@ pub struct DetectionConfig {
     pub max_jump_m: f64,
     /// Later-path gate: the fastest a channel's range can grow, m/s (the
     /// UUV's and the buoy's speed bounds added: issue 8's 2 m/s each). An
-    /// arrival later than the channel's last trusted range (≤ 5 pings
-    /// back) by more than this over the elapsed time, plus the array's
-    /// side (a hydrophone moves by up to it as the buoy turns) and the
-    /// timing slack, is not the direct path (a bottom echo is 3–22 m
-    /// later); it is decided again around the trusted range or reported
-    /// missing. An earlier arrival is never gated (the direct path is the
-    /// first). 0 disables.
+    /// arrival later than the channel's last agreed range (another channel
+    /// agreed with it, ≤ 5 pings back, continuing the agreed range before
+    /// it) by more than this plus the rate those two show, over the
+    /// elapsed time, plus the array's side (a hydrophone moves by up to it
+    /// as the buoy turns) and the timing slack, is not the direct path (a
+    /// bottom echo is 3–22 m later); it is decided again around the agreed
+    /// range or reported missing (`consistency::gate`). An earlier arrival
+    /// is never gated (the direct path is the first). 0 disables.
     pub max_range_rate_m_per_s: f64,
     /// Combine the three channels when one misses a ping: inside the band
     /// the detected channels allow, or, when none detected it, around the

@@ -40,8 +40,6 @@ pub(crate) fn enforce(
     config: &RangingConfig,
     redo: &mut impl FnMut(usize, f64, f64) -> Option<ChannelArrival>,
 ) {
-    let base_m = config.detection.array_side_m + config.detection.consistency_tolerance_m;
-    let slack = |a: &ChannelArrival| slack_m(config, a.snr_db);
     let mut best: Option<(u32, u32, f32, u8)> = None;
     for mask in 1u8..(1 << CHANNELS) {
         // No allocation: at most three members.
@@ -61,12 +59,10 @@ pub(crate) fn enforce(
             continue;
         }
         let members = &members[..n];
-        let consistent = members.iter().flatten().all(|a| {
-            members
-                .iter()
-                .flatten()
-                .all(|b| (a.range_m - b.range_m).abs() <= base_m + slack(a) + slack(b))
-        });
+        let consistent = members
+            .iter()
+            .flatten()
+            .all(|a| members.iter().flatten().all(|b| agree(config, a, b)));
         if !consistent {
             continue;
         }
@@ -161,6 +157,14 @@ fn later_than_agreed_start(arrival_s: f64, band_hi_s: f64, agreeing: u32) -> boo
     agreeing >= 2 && arrival_s >= band_hi_s
 }
 
+/// Whether two arrivals of one ping can be one emission: their ranges
+/// within the triangle's side plus the tolerance and both arrivals' timing
+/// slack (Eq. (1)–(3)).
+fn agree(config: &RangingConfig, a: &ChannelArrival, b: &ChannelArrival) -> bool {
+    let base_m = config.detection.array_side_m + config.detection.consistency_tolerance_m;
+    (a.range_m - b.range_m).abs() <= base_m + slack_m(config, a.snr_db) + slack_m(config, b.snr_db)
+}
+
 /// Allowance for one arrival's timing error at its SNR, m: the spread of
 /// the matched-filter envelope's peak, `c·T / √(2·E/σ²)` with `T` the pulse
 /// length and `E/σ²` its energy over the noise variance per sample. It
@@ -206,8 +210,8 @@ const GATE_PINGS: u64 = 5;
 ///   allows, or reported missing. The direct path is the first: an
 ///   earlier arrival is never gated by this rule.
 /// - **A jump**: a `Marginal` arrival more than `max_jump_m` per ping
-///   elapsed from the last `Good`/`Clipped` range (`last_good`) either way is decided again inside that band, or
-///   reported missing. A vehicle does not jump tens of metres between
+///   elapsed from the last `Good`/`Clipped` range (`good`) either way is
+///   decided again inside that band, or reported missing. A vehicle does not jump tens of metres between
 ///   pings; a click or a burst that passed the shape check near the noise
 ///   level does.
 ///
@@ -307,42 +311,43 @@ impl Trusted {
     /// consecutive pings are as unlikely as the ranges of a true track are
     /// likely to continue. A lone agreed range gates nothing.
     fn on_track(&self, ch: usize, config: &RangingConfig) -> bool {
-        match (self.agreed_before[ch], self.agreed[ch]) {
-            (Some((k0, r0)), Some((k1, r1))) if k1 > k0 && k1 - k0 <= GATE_PINGS => {
-                later_path_allowance_m(config, k1 - k0, 0.0, f32::INFINITY)
-                    .is_some_and(|allowed| (r1 - r0).abs() <= allowed)
-            }
-            _ => false,
-        }
+        self.last_two_agreed(ch).is_some_and(|(gap, dr)| {
+            later_path_allowance_m(config, gap, 0.0, f32::INFINITY)
+                .is_some_and(|allowed| dr.abs() <= allowed)
+        })
     }
 
     /// The rate channel `ch`'s last two agreed ranges show, m/s (0 without
     /// two within `GATE_PINGS` pings of each other).
     fn agreed_rate_m_per_s(&self, ch: usize, interval_s: f64) -> f64 {
+        self.last_two_agreed(ch)
+            .map_or(0.0, |(gap, dr)| dr / (gap as f64 * interval_s))
+    }
+
+    /// Channel `ch`'s last two agreed ranges, when within `GATE_PINGS`
+    /// pings of each other: the pings between them and the range's change.
+    fn last_two_agreed(&self, ch: usize) -> Option<(u64, f64)> {
         match (self.agreed_before[ch], self.agreed[ch]) {
             (Some((k0, r0)), Some((k1, r1))) if k1 > k0 && k1 - k0 <= GATE_PINGS => {
-                (r1 - r0) / ((k1 - k0) as f64 * interval_s)
+                Some((k1 - k0, r1 - r0))
             }
-            _ => 0.0,
+            _ => None,
         }
     }
 }
 
 /// Updates each channel's last trusted ranges after a record.
 pub(crate) fn remember(rec: &PingRecord, config: &RangingConfig, memory: &mut Trusted) {
-    let base_m = config.detection.array_side_m + config.detection.consistency_tolerance_m;
     for ch in 0..CHANNELS {
         let Some(a) = rec.channels[ch] else { continue };
         if a.quality != ArrivalQuality::Marginal {
             memory.good[ch] = Some((rec.ping, a.range_m));
         }
-        let agreed = rec.channels.iter().enumerate().any(|(j, b)| {
-            b.is_some_and(|b| {
-                j != ch
-                    && (a.range_m - b.range_m).abs()
-                        <= base_m + slack_m(config, a.snr_db) + slack_m(config, b.snr_db)
-            })
-        });
+        let agreed = rec
+            .channels
+            .iter()
+            .enumerate()
+            .any(|(j, b)| j != ch && b.is_some_and(|b| agree(config, &a, &b)));
         if agreed {
             memory.agreed_before[ch] = memory.agreed[ch];
             memory.agreed[ch] = Some((rec.ping, a.range_m));
@@ -580,13 +585,17 @@ mod tests {
         }
         // A buoy racing away at 6 m/s: two agreed ranges 1.2 m apart make
         // the next 1.6 m allowed, but not 1.2 m + a bottom echo.
-        let mut racing = Trusted::default();
-        for (ping, r) in [(3, 20.8), (4, 22.0)] {
-            let mut seen = later(r);
-            seen.ping = ping;
-            seen.channels = [arrival(r, Marginal); 3];
-            remember(&seen, &cfg, &mut racing);
-        }
+        let track = |ranges: [(u64, f64); 2]| {
+            let mut memory = Trusted::default();
+            for (ping, r) in ranges {
+                let mut seen = later(r);
+                seen.ping = ping;
+                seen.channels = [arrival(r, Marginal); 3];
+                remember(&seen, &cfg, &mut memory);
+            }
+            memory
+        };
+        let racing = track([(3, 20.8), (4, 22.0)]);
         assert!((racing.agreed_rate_m_per_s(0, 0.2) - 6.0).abs() < 1e-9);
         let mut fast = later(23.6);
         fast.channels = [arrival(23.6, Good); 3];
@@ -600,13 +609,7 @@ mod tests {
         assert_eq!(echo.detected_count(), 0);
         // Two agreed ranges 1.6 m apart in one ping (8 m/s, or a click):
         // not a track this rule trusts.
-        let mut jumpy = Trusted::default();
-        for (ping, r) in [(3, 20.4), (4, 22.0)] {
-            let mut seen = later(r);
-            seen.ping = ping;
-            seen.channels = [arrival(r, Marginal); 3];
-            remember(&seen, &cfg, &mut jumpy);
-        }
+        let jumpy = track([(3, 20.4), (4, 22.0)]);
         let mut rec = later(25.4);
         let before = rec;
         gate(&mut rec, &jumpy, &cfg, &mut |_, _, _| {

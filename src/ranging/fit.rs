@@ -704,8 +704,7 @@ impl FixedPath {
             return None;
         }
         let (lo, hi) = support(model, reg, &[tau]);
-        let hi = hi.min(reg.sn.len()).min(reg.cn.len()).min(reg.w.len());
-        let lo = lo.min(hi);
+        let (lo, hi) = reg.within_tables(lo, hi);
         if hi - lo > FIXED_PATH_SAMPLES {
             return None;
         }

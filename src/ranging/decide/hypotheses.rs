@@ -339,8 +339,8 @@ impl Decider {
         // coordinate search (delay, then start, then delay) starting from a
         // late onset stops in a local minimum a few samples late when the
         // echo nearly cancels or doubles the direct path.
-        let lo1 = (r0 - self.pulse.lead_len).max(0);
-        let best = self.joint_grid(a, b, lo1, r0 + self.pulse.lead_len, sigma2);
+        let (lo1, hi1) = ((r0 - self.pulse.lead_len).max(0), r0 + self.pulse.lead_len);
+        let best = self.joint_grid(a, b, lo1, hi1, sigma2);
         if !start_bracketed(best.0, lo1) {
             self.s.trace.reject(Rule::StartEarlier);
             return Err(TwoPathMiss::StartEarlier);
@@ -366,80 +366,56 @@ impl Decider {
         let (tau, fit) = {
             self.s.prepare_trend(b - a);
             let reg = self.s.sub_region(a, b);
+            let model = &self.pulse.model;
             let d = MIN_ECHO_DELAY_SAMPLES_EMPIRICAL;
-            let (t, _) = refine(
-                &self.pulse.model,
-                &reg,
-                [r1, r2],
-                2,
-                0,
-                r1 - 1.0,
-                (r1 + 1.0).min(r2 - d),
-            );
-            let (mut t2, _) = refine(
-                &self.pulse.model,
-                &reg,
-                [t, r2],
-                2,
-                1,
-                (r2 - 1.0).max(t + d),
-                r2 + 1.0,
-            );
-            let (mut t, mut f) = refine(
-                &self.pulse.model,
-                &reg,
-                [t, t2],
-                2,
-                0,
-                r1 - 1.0,
-                (r1 + 1.0).min(t2 - d),
-            );
-            // The brackets are the grid's pair ± 1 sample. A slowly rising
-            // pulse (a resonator, Q ≥ 6) with its echo can put the
-            // continuous optimum beyond them: the start then sits on the
-            // bracket's edge, the same 0.3–1.7 samples from the truth on
-            // many noise seeds (Q 9 at 18.6 dB, echo −0.9 at 9 samples: 8
-            // of 10 seeds at one of four integer starts). Measured on the full sweep
-            // (seed 1): overhead p95 8.45 → 6.30 cm, all classes 10.28 →
-            // 9.84 cm.
-            // The brackets move a sample at a time while the start is on
-            // an edge and stays among the grid's starts (the loaded
-            // region covers those, `Spans::two_path_region`), at most
-            // `lead_len` samples; the echo's never beyond its grid
-            // delay + 1 (the region is cut there).
-            let mut c1 = r1;
-            let lo_start = lo1 as f64;
-            let hi_start = (r0 + self.pulse.lead_len) as f64;
-            for _ in 0..self.pulse.lead_len {
-                let hi_t = (c1 + 1.0).min(t2 - d);
-                let step = if t - (c1 - 1.0) < BRACKET_EDGE_SAMPLES && c1 - 1.0 > lo_start {
-                    -1.0
-                } else if hi_t - t < BRACKET_EDGE_SAMPLES && hi_t == c1 + 1.0 && c1 + 1.0 < hi_start
-                {
-                    1.0
-                } else {
-                    break;
-                };
-                c1 += step;
-                let (t2n, _) = refine(
-                    &self.pulse.model,
+            // The direct start within ± 1 sample of `c`, the echo held at
+            // `t2`; the echo within ± 1 sample of `t2` (never beyond its
+            // grid delay + 1: the region is cut there), the direct path
+            // held at `t`.
+            let direct = |t: f64, t2: f64, c: f64| {
+                refine(model, &reg, [t, t2], 2, 0, c - 1.0, (c + 1.0).min(t2 - d))
+            };
+            let echo = |t: f64, t2: f64| {
+                refine(
+                    model,
                     &reg,
                     [t, t2],
                     2,
                     1,
                     (t2 - 1.0).max(t + d),
                     (t2 + 1.0).min(r2 + 1.0),
-                );
-                t2 = t2n;
-                let (tn, fnew) = refine(
-                    &self.pulse.model,
-                    &reg,
-                    [t, t2],
-                    2,
-                    0,
-                    c1 - 1.0,
-                    (c1 + 1.0).min(t2 - d),
-                );
+                )
+            };
+            let (t, _) = direct(r1, r2, r1);
+            let (mut t2, _) = echo(t, r2);
+            let (mut t, mut f) = direct(t, t2, r1);
+            // The brackets are the grid's pair ± 1 sample. A slowly rising
+            // pulse (a resonator, Q ≥ 6) with its echo can put the
+            // continuous optimum beyond them: the start then sits on the
+            // bracket's edge, the same 0.3–1.7 samples from the truth on
+            // many noise seeds (Q 9 at 18.6 dB, echo −0.9 at 9 samples: 8
+            // of 10 seeds at one of four integer starts). The brackets
+            // move a sample at a time while the start is on an edge and
+            // stays among the grid's starts `[lo1, hi1]` (the loaded
+            // region covers those, `Spans::two_path_region`), at most
+            // `lead_len` samples. Measured on the full sweep (seed 1):
+            // overhead p95 8.45 → 6.30 cm, all classes 10.28 → 9.84 cm.
+            let mut c1 = r1;
+            for _ in 0..self.pulse.lead_len {
+                let hi_t = (c1 + 1.0).min(t2 - d);
+                let step = if t - (c1 - 1.0) < BRACKET_EDGE_SAMPLES && c1 - 1.0 > lo1 as f64 {
+                    -1.0
+                } else if hi_t - t < BRACKET_EDGE_SAMPLES
+                    && hi_t == c1 + 1.0
+                    && c1 + 1.0 < hi1 as f64
+                {
+                    1.0
+                } else {
+                    break;
+                };
+                c1 += step;
+                t2 = echo(t, t2).0;
+                let (tn, fnew) = direct(t, t2, c1);
                 if fnew.rss.is_nan() || fnew.rss >= f.rss {
                     break;
                 }
