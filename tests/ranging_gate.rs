@@ -13,19 +13,20 @@ const SECONDS: f64 = 10.0;
 
 // Measured (`cargo run --profile test --example gate_snr -- --seeds 2
 // --seconds 10`, the same seeds and lengths, default
-// `false_alarm_per_ping` 3e-5): at −6 dB the gate detects 65.0 % (191/294)
-// of the channel-pings, 19 of them more than 0.5 m off; without it 55.1 %
-// (162/294), 15 off. The 16 noise-run seeds: 394 silent windows, 0 arrivals.
+// `false_alarm_per_ping` 3e-5, the joint gate of session 8): at −6 dB the
+// gate detects 85.4 % (251/294) of the channel-pings, 36 of them more than
+// 0.5 m off; without it 55.1 % (162/294), 15 off. At 0 dB both detect all
+// 294. The 16 noise-run seeds: 394 silent windows, 0 arrivals.
 
-/// Detection with the gate at −6 dB, at least: measured 65.0 % minus 4
+/// Detection with the gate at −6 dB, at least: measured 85.4 % minus 4
 /// points.
-const MIN_GATED_DETECTION: f64 = 0.61;
+const MIN_GATED_DETECTION: f64 = 0.81;
 /// The gate's gain over the whole window at −6 dB, at least: measured
-/// 9.9 points, half of it.
-const MIN_GAIN: f64 = 0.049;
-/// Fixes more than 0.5 m off with the gate at −6 dB, at most: measured 19
+/// 30.3 points, half of it.
+const MIN_GAIN: f64 = 0.15;
+/// Fixes more than 0.5 m off with the gate at −6 dB, at most: measured 36
 /// plus 15 %, rounded up.
-const MAX_GATED_WRONG: usize = 22;
+const MAX_GATED_WRONG: usize = 42;
 
 fn total(seeds: std::ops::Range<u64>, snr_db: f64, drop: f64, gate: bool) -> GateScore {
     let mut t = GateScore::default();
@@ -60,6 +61,21 @@ fn gate_detects_more_at_minus_6_db() {
         off.detection()
     );
     assert!(on.wrong <= MAX_GATED_WRONG, "{}", on.wrong);
+}
+
+/// A strong ping's channels all join the gated fix: the gate may never
+/// detect less than the whole window (a channel fading below its
+/// neighbours is admitted at the noise level, `gate::channel_floor`).
+#[test]
+fn gate_loses_nothing_at_0_db() {
+    let off = total(1000..1002, 0.0, 0.0, false);
+    let on = total(1000..1002, 0.0, 0.0, true);
+    println!(
+        "0 dB: no gate {}/{}, gate {}/{} ({} gated windows)",
+        off.detected, off.expected, on.detected, on.expected, on.gated
+    );
+    assert!(on.gated > 0, "the gate never opened");
+    assert!(on.detected >= off.detected, "{} < {}", on.detected, off.detected);
 }
 
 #[test]

@@ -3,57 +3,64 @@
 //! arrival, at a lower threshold that keeps the per-ping false-alarm
 //! probability.
 //!
-//! **The track.** A constant-velocity Kalman filter on the ping's range
-//! from the array centre, state `[r, ṙ]`, measured by the mean of a fix's
-//! channel ranges (a fix: ≥ 2 channels pairwise within `side + tolerance`
-//! plus their timing slacks, the consistency check's rule, Eq. (1)–(3) of
-//! Li et al. 2023). Fixed size, a few flops per ping,
-//! updated in ping order in `joint::decide_ping`: deterministic and
-//! chunking-independent like the rest of the core.
+//! **The track.** A constant-velocity Kalman filter on the ping's range,
+//! state `[r, ṙ]`, and beside it each channel's offset from that range
+//! (its range minus the track's). A fix is ≥ 2 channels pairwise within
+//! `side + tolerance` plus their timing slacks, the consistency check's
+//! rule (Eq. (1)–(3) of Li et al. 2023); it measures the track's range as
+//! the mean over its channels of each range less its offset. Fixed size, a
+//! few flops per ping, updated in ping order in `joint::decide_ping`:
+//! deterministic and chunking-independent like the rest of the core.
 //! - Process noise: the range rate of a UUV at up to `max_speed_m_s` lies in
 //!   `±v`; between pings `T` apart the filter knows nothing more, so the
 //!   rate is a random walk whose step is uniform over that whole range,
 //!   variance `v²/3` per ping; the range itself changes by at most `v·T`
-//!   per ping, which the rate term carries (`T²·v²/3`).
+//!   per ping, which the rate term carries (`T²·v²/3`). A channel's offset
+//!   is the projection of its hydrophone's position (at most the
+//!   circumradius `R = side/√3` from the centre) on the line of sight, so
+//!   it moves by at most `R·ω·T` per ping, `ω` = `max_turn_rate_rad_s`: a
+//!   random walk with step variance `(R·ω·T)²/3`.
 //! - Measurement noise: the coarse matched filter's lag error, its
 //!   triangle's slope `1/L` (L the pulse length) against its noise
-//!   `1/√(2E)` (E the fix's summed evidence, `Decider::evidence`):
-//!   `σ = c·L/(2√(2E))`; plus, when a channel is missing, the array's
-//!   spread (a channel's range differs from the centre's by at most the
-//!   circumradius `R = side/√3`, uniform: `R²/3`).
+//!   `1/√(2E)` (E the evidence, `Decider::evidence`): `σ = c·L/(2√(2E))`,
+//!   at the fix's summed evidence for the range, at each channel's own for
+//!   its offset (a scalar Kalman update against the updated range). The
+//!   first fix's channels define the range (their mean); a channel no fix
+//!   has measured starts at offset 0 with the prior `(2R)²/3` (its range
+//!   lies within `2R` of the others' mean).
 //!
-//! **The gate.** Every channel is searched in the same band: predicted range
-//! `± (k·σ_pred + R + tolerance)` with `k = 3.29` (a Gaussian prediction
-//! error leaves it with probability 1e-3), `σ_pred² = P_rr + σ_meas²`,
-//! `σ_meas` the lag error above at the last fix's mean channel evidence
-//! (at least the channel threshold `t_1`).
+//! **The gate.** The track's range is searched over `± GATE_SIGMAS·√P_rr`
+//! of its prediction (3.29: a Gaussian prediction error leaves it with
+//! probability 1e-3) plus half a coarse lag, in steps of one coarse lag:
+//! `Q` ranges. At each, every channel's coarse statistic (power over its
+//! noise mean) is read at the lag its predicted offset puts its arrival on,
+//! and the three are summed. The offsets are not searched: their error
+//! (a few cm once measured, against a matched-filter lobe of a pulse
+//! length) costs a little of the pulse's power, while searching each over
+//! `±d` lags would multiply the cells the threshold must cover by
+//! `(2d + 1)³`.
 //!
-//! **The thresholds**, from the detector's noise-only statistic: the coarse
+//! **The threshold**, from the detector's noise-only statistic: the coarse
 //! power over its noise mean of complex Gaussian noise is exponential with
-//! mean 1 (χ²(2)/2), so one lag exceeds `t` with probability `e^(−t)`. The
-//! window's threshold is set for a false-alarm probability over its N
-//! lags; a gate of Q lags may give each a probability N/Q times larger for
-//! the same per-ping rate. The per-ping rate is the gate's own
-//! `false_alarm_per_ping` ([`GateConfig`]), held by the fix as a whole.
-//! Each channel offers one candidate, its highest coarse lag in the gate
-//! (`Decider::decide_gated`). The cells are counted as the gate's coarse
-//! lags (the union bound over them; "independent cells" of one pulse
-//! length undercount: the matched filter of an envelope with a sharp edge
-//! has a correlation with a cusp, whose maximum over an interval exceeds a
-//! high threshold far more often than `W/L + 1` cells would — measured
-//! 2.3 % false fixes per gated noise window with that count and a 1e-4
-//! design; with the lag count, 1.0e-4, the bound is tight):
-//! - a fix's summed evidence over its channels, in noise alone, is a sum
-//!   of three unit exponentials (Gamma(3), tail `Q₃(t) = e^(−t)(1 + t +
-//!   t²/2)`) at some triple of lags, the first channel's anywhere in the
-//!   gate (Q), each other within `D` lags of it (what the consistency
-//!   check allows two arrivals at `t_1`: `side + tolerance` plus both
-//!   timing slacks, `consistency::slack_m`): by the union bound the joint
-//!   threshold `t_J` solves `Q·(2D + 1)²·Q₃(t_J) = P_fa`;
-//! - a channel enters a fix only if its gate maximum reaches `t_1` with
-//!   `Q·e^(−t_1) = P_fa^(1/3)`: three noise channels all passing has the
-//!   per-ping probability `P_fa` on its own (the joint sum holds the
-//!   two-channel fixes).
+//! mean 1 (χ²(2)/2), so the sum over the three channels at one range is
+//! Gamma(3), tail `Q₃(t) = e^(−t)(1 + t + t²/2)`. By the union bound over
+//! the `Q` ranges, the joint threshold `t_J` solves `Q·Q₃(t_J) = P_fa`, the
+//! gate's `false_alarm_per_ping` ([`GateConfig`]). The cells are counted
+//! as the gate's lags, not as "independent cells" of one pulse length: the
+//! matched filter of an envelope with a sharp edge has a correlation with
+//! a cusp, whose maximum over an interval exceeds a high threshold far
+//! more often than `W/L + 1` cells would (measured for the first gate:
+//! 2.3 % false fixes per gated noise window with that count at a 1e-4
+//! design; with the lag count the bound held).
+//!
+//! **The channels of a fix.** Above `t_J`, each channel is decided (single
+//! path, `Decider::decide_gated`) in a band around its arrival at the best
+//! range: `± GATE_SIGMAS` of the joint peak's lag error (at the sum's
+//! evidence less its noise mean) combined with the offset's error, plus
+//! half a lag. It must reach [`channel_floor`]: the lower of what noise
+//! alone reaches in the band and what a channel hearing the other channels'
+//! pulse shows, each missed with probability 1e-3. Then the consistency
+//! check; fewer than two channels: no fix.
 //!
 //! **Lost.** A track with per-ping detection probability `p_d ≥ 0.5` (below
 //! that a gate is not worth holding) misses `n` pings in a row with
@@ -73,7 +80,14 @@ use super::RangingError;
 
 /// Gaussian prediction error beyond `GATE_SIGMAS·σ` with probability 1e-3
 /// (two-sided normal quantile).
-const GATE_SIGMAS: f64 = 3.29;
+pub(crate) const GATE_SIGMAS: f64 = 3.29;
+
+/// One-sided standard normal quantile at 1e-3: a channel whose statistic
+/// falls below its 1e-3 quantile under the fix's signal is not part of it.
+const MISS_SIGMAS: f64 = 3.09;
+
+/// The probability [`channel_floor`] misses what it guards against.
+const MISS_PROBABILITY: f64 = 1e-3;
 
 /// Least per-ping detection probability of a track worth gating on.
 const TRACK_MIN_DETECTION: f64 = 0.5;
@@ -97,12 +111,20 @@ pub struct GateConfig {
     /// Fastest range rate the track allows, m/s: the UUV's speed bound
     /// (issue 8's physical range: 2 m/s). Sets the process noise.
     pub max_speed_m_s: f64,
+    /// Fastest the line of sight to the UUV turns in the array's frame,
+    /// rad/s: the buoy's yaw rate plus the UUV's crossing rate. Sets how
+    /// fast each channel's offset from the track's range may change
+    /// (circumradius × rate). Default 0.5 rad/s: the Otter buoy's top yaw
+    /// rate at full differential thrust is 0.3–0.45 rad/s
+    /// (`sim::VehicleParams::otter`), a UUV crossing at 2 m/s 40 m away
+    /// adds 0.05.
+    pub max_turn_rate_rad_s: f64,
     /// False-alarm probability of one gated ping in noise alone (a fix made
-    /// of noise), from which the gate's thresholds are derived. Default
+    /// of noise), from which the gate's threshold is derived. Default
     /// 3e-5: a third of issue 8 item 6's "at most 1 false fix per 10 000
-    /// noise-only windows" (the union bound the thresholds come from is
-    /// tight: an earlier variant at a 1e-4 design measured 3 windows with a
-    /// fix in 29 416, 1.0e-4; this one at 3e-5, 1 in 29 416).
+    /// noise-only windows" (the union bound the threshold comes from was
+    /// measured tight for the first gate: a 1e-4 design gave 3 windows
+    /// with a fix in 29 416).
     pub false_alarm_per_ping: f64,
 }
 
@@ -111,6 +133,7 @@ impl Default for GateConfig {
         GateConfig {
             enabled: false,
             max_speed_m_s: 2.0,
+            max_turn_rate_rad_s: 0.5,
             false_alarm_per_ping: 3e-5,
         }
     }
@@ -123,6 +146,10 @@ impl GateConfig {
         let v = self.max_speed_m_s;
         if !(v.is_finite() && v > 0.0 && v <= 100.0) {
             return bad("gate.max_speed_m_s", v);
+        }
+        let w = self.max_turn_rate_rad_s;
+        if !(w.is_finite() && (0.0..=100.0).contains(&w)) {
+            return bad("gate.max_turn_rate_rad_s", w);
         }
         let p = self.false_alarm_per_ping;
         if !(p.is_finite() && p > 0.0 && p < 0.5) {
@@ -139,29 +166,43 @@ pub(crate) struct Track {
     state: Option<[f64; 2]>,
     /// Its covariance.
     p: [[f64; 2]; 2],
+    /// Each channel's range minus the track's range at `ping`, m.
+    offset_m: [f64; CHANNELS],
+    /// Their variances, m².
+    offset_var_m2: [f64; CHANNELS],
     /// Ping the state refers to.
     ping: u64,
     /// Fixes in a row inside the gate.
     fixes: u32,
     /// Pings in a row without a fix.
     misses: u32,
-    /// Mean evidence of the last fix's channels (`Decider::evidence`).
-    channel_evidence: f64,
 }
 
-/// The gate of one ping: the band every channel is searched in and the
-/// thresholds (coarse power over its noise mean, linear).
+/// The gate of one ping: the track ranges searched, each channel's offset
+/// from them and the joint threshold (coarse power over its noise mean,
+/// summed over the channels, linear).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct GateBand {
-    /// Arrivals in `[lo_s, hi_s)`.
-    pub lo_s: f64,
-    pub hi_s: f64,
-    /// A channel's coarse candidate threshold `t_1`.
-    pub channel_ratio: f64,
-    /// The fix's summed evidence threshold `t_J`.
+    /// The track's range is searched over `[lo_m, hi_m]`, one coarse lag
+    /// at a time.
+    pub lo_m: f64,
+    pub hi_m: f64,
+    /// Each channel's predicted range minus the track's, m.
+    pub offset_m: [f64; CHANNELS],
+    /// Their standard deviations, m.
+    pub offset_sigma_m: [f64; CHANNELS],
+    /// The joint statistic's threshold `t_J`.
     pub joint_ratio: f64,
-    /// Coarse lags in the gate, `Q`.
+    /// Track ranges searched, `Q`.
     pub cells: f64,
+}
+
+impl GateBand {
+    /// Channel `ch`'s arrival time for the track range `range_m` of a ping
+    /// emitted at `emission_s`.
+    pub fn arrival_s(&self, ch: usize, range_m: f64, emission_s: f64, c: f64) -> f64 {
+        emission_s + (range_m + self.offset_m[ch]) / c
+    }
 }
 
 /// Tail of the sum of `k` unit exponentials (Gamma(k, 1)) at `t`.
@@ -189,10 +230,34 @@ pub(crate) fn gamma_tail_inverse(k: u32, p: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// `t_1` with `cells·e^(−t_1) = pfa^(1/3)` (module docs), at least the
-/// noise mean 1.
-fn channel_threshold(cells: f64, pfa: f64) -> f64 {
-    (cells / pfa.cbrt()).ln().max(1.0)
+/// The floor a channel's statistic (coarse power over its noise mean, its
+/// highest lag in its band of `lags` lags) must reach to join a gated fix:
+/// the lower of two levels, each missed with probability 1e-3 by what it
+/// guards against.
+/// - What noise alone reaches: one of `lags` unit exponentials exceeds `t`
+///   with probability at most `lags·e^(−t)`, so `t = ln(lags / 1e-3)`. A
+///   channel above it hears a pulse, whatever the others.
+/// - What a channel hearing the fix's pulse shows: `|√λ + n|²` at its lag,
+///   `λ` the evidence the other channels carry and `n` complex Gaussian of
+///   unit power, whose amplitude is about `√λ + N(0, ½)`: its lower 1e-3
+///   quantile is `(√λ − MISS_SIGMAS·√½)²`, 0 when that reaches zero.
+///
+/// A strong fix's channel may fade well below the others (multipath between
+/// hydrophones 0.6 m apart): the noise level admits it. A weak fix's
+/// channel is admitted at what the fix's pulse leaves it: at low SNR a
+/// channel that hears nothing cannot be told from one that hears the pulse
+/// faintly.
+pub(crate) fn channel_floor(lambda: f64, lags: f64) -> f64 {
+    let noise = (lags.max(1.0) / MISS_PROBABILITY).ln();
+    let a = lambda.max(0.0).sqrt() - MISS_SIGMAS * 0.5f64.sqrt();
+    noise.min(if a > 0.0 { a * a } else { 0.0 })
+}
+
+/// The coarse matched filter's lag error at evidence `e` (`Decider::evidence`),
+/// m: its triangle's slope `1/L` against its noise `1/√(2e)`,
+/// `c·L/(2√(2e))`.
+pub(crate) fn lag_error_m(c: f64, pulse_s: f64, e: f64) -> f64 {
+    c * pulse_s / (2.0 * (2.0 * e.max(1.0)).sqrt())
 }
 
 /// Misses in a row after which a track is lost.
@@ -205,11 +270,25 @@ fn circumradius_m(config: &RangingConfig) -> f64 {
     config.detection.array_side_m / 3f64.sqrt()
 }
 
-/// Half-width of the gate around a prediction of variance `var_m2`, m.
+/// Variance per ping of a channel's offset: it moves by at most
+/// `R·ω·T` (circumradius, turn rate, interval), uniform over that range.
+fn offset_process_m2(config: &RangingConfig) -> f64 {
+    let d = circumradius_m(config) * config.gate.max_turn_rate_rad_s * config.interval_s;
+    d * d / 3.0
+}
+
+/// Prior variance of the offset of a channel no fix has measured: its
+/// range differs from the mean of the others' by at most `2R`, uniform.
+fn offset_prior_m2(config: &RangingConfig) -> f64 {
+    let d = 2.0 * circumradius_m(config);
+    d * d / 3.0
+}
+
+/// Half-width of the innovation a fix may show and still continue the
+/// track, m: `GATE_SIGMAS` of its variance `var_m2` plus the consistency
+/// tolerance (the model error the cross-channel check allows).
 fn half_width_m(config: &RangingConfig, var_m2: f64) -> f64 {
-    GATE_SIGMAS * var_m2.max(0.0).sqrt()
-        + circumradius_m(config)
-        + config.detection.consistency_tolerance_m
+    GATE_SIGMAS * var_m2.max(0.0).sqrt() + config.detection.consistency_tolerance_m
 }
 
 impl Track {
@@ -218,16 +297,24 @@ impl Track {
         self.state.is_some() && self.fixes >= CONFIRM_FIXES
     }
 
+    /// Pings from the state to `ping`, at most one past the misses that
+    /// lose a track.
+    fn steps(&self, ping: u64) -> Option<u64> {
+        self.state?;
+        let n = ping.checked_sub(self.ping)?;
+        Some(n.min(u64::from(max_misses()) + 1))
+    }
+
     /// The state and covariance predicted at `ping`.
     fn predicted(&self, ping: u64, config: &RangingConfig) -> Option<([f64; 2], [[f64; 2]; 2])> {
         let x = self.state?;
-        let n = ping.checked_sub(self.ping)?;
+        let n = self.steps(ping)?;
         let (mut x, mut p) = (x, self.p);
         let t = config.interval_s;
         let v = config.gate.max_speed_m_s;
         let q = v * v / 3.0;
         // n steps of F = [[1, T], [0, 1]] with the rate's random walk.
-        for _ in 0..n.min(u64::from(max_misses()) + 1) {
+        for _ in 0..n {
             x = [x[0] + t * x[1], x[1]];
             let p00 = p[0][0] + 2.0 * t * p[0][1] + t * t * p[1][1];
             let p01 = p[0][1] + t * p[1][1];
@@ -237,62 +324,50 @@ impl Track {
         Some((x, p))
     }
 
-    /// The gate of window `w`, when a trusted track exists: `pulse_samples`
-    /// the pulse length, `step` the samples per coarse lag.
-    pub fn band(
-        &self,
-        w: &Window,
-        config: &RangingConfig,
-        pulse_samples: i64,
-        step: i64,
-    ) -> Option<GateBand> {
+    /// Each channel's offset variance predicted at `ping`.
+    fn offset_var_at(&self, ping: u64, config: &RangingConfig) -> [f64; CHANNELS] {
+        let n = self.steps(ping).unwrap_or(0) as f64;
+        self.offset_var_m2
+            .map(|v| v + n * offset_process_m2(config))
+    }
+
+    /// The gate of window `w`, when a trusted track exists: `step` the
+    /// samples per coarse lag.
+    pub fn band(&self, w: &Window, config: &RangingConfig, step: i64) -> Option<GateBand> {
         if !config.gate.enabled || !self.trusted() {
             return None;
         }
         let (x, p) = self.predicted(w.ping, config)?;
         let c = config.sound_speed.m_per_s();
         let fs = config.sample_rate_hz;
-        let len = pulse_samples.max(1) as f64;
-        let step = step.max(1) as f64;
-        let pfa = config.gate.false_alarm_per_ping;
-        // The gate's width sets its lags, which set the channel threshold,
-        // whose lag error widens the gate: two passes settle it (the
-        // threshold moves as ln Q).
-        let mut cells = 2.0;
-        let mut band = (0.0, 0.0);
-        for _ in 0..2 {
-            let t1 = channel_threshold(cells, pfa);
-            let e = self.channel_evidence.max(t1);
-            let meas = c * len / fs / (2.0 * (2.0 * e).sqrt());
-            let h = half_width_m(config, p[0][0] + meas * meas);
-            band = (
-                (w.emission_s + (x[0] - h) / c).max(w.start_s),
-                (w.emission_s + (x[0] + h) / c).min(w.end_s),
-            );
-            cells = ((band.1 - band.0).max(0.0) * fs / step).ceil() + 1.0;
+        let lag_m = c * step.max(1) as f64 / fs;
+        // The true track range lies within GATE_SIGMAS of the prediction
+        // (probability 1e-3 outside); half a lag more for the grid.
+        let h = GATE_SIGMAS * p[0][0].max(0.0).sqrt() + 0.5 * lag_m;
+        let offset_m = self.offset_m;
+        // Every channel's arrival inside the window.
+        let (mut lo_m, mut hi_m) = (x[0] - h, x[0] + h);
+        for o in offset_m {
+            lo_m = lo_m.max((w.start_s - w.emission_s) * c - o);
+            hi_m = hi_m.min((w.end_s - w.emission_s) * c - o);
         }
-        let (lo_s, hi_s) = band;
-        if hi_s <= lo_s {
+        if hi_m <= lo_m {
             return None;
         }
+        let cells = ((hi_m - lo_m) / lag_m).floor() + 1.0;
         // A gate as wide as the window gains nothing: decide the window.
-        if cells >= (w.end_s - w.start_s) * fs / step {
+        if cells * lag_m >= (w.end_s - w.start_s) * c {
             return None;
         }
-        // The lags a fix's channels may spread over: what the consistency
-        // check allows two arrivals at the channel threshold (side +
-        // tolerance + both slacks, `consistency::slack_m`).
-        let d = &config.detection;
-        let t1 = channel_threshold(cells, pfa);
-        let snr_db = (10.0 * (2.0 * t1 / len).log10()) as f32;
-        let spread_m = d.array_side_m + d.consistency_tolerance_m + 2.0 * slack_m(config, snr_db);
-        let reach = (spread_m / c * fs / step).ceil();
-        let combos = cells * (2.0 * reach + 1.0).powi(CHANNELS as i32 - 1);
+        let pfa = config.gate.false_alarm_per_ping;
         Some(GateBand {
-            lo_s,
-            hi_s,
-            channel_ratio: t1,
-            joint_ratio: gamma_tail_inverse(CHANNELS as u32, pfa / combos),
+            lo_m,
+            hi_m,
+            offset_m,
+            offset_sigma_m: self
+                .offset_var_at(w.ping, config)
+                .map(|v| v.max(0.0).sqrt()),
+            joint_ratio: gamma_tail_inverse(CHANNELS as u32, pfa / cells),
             cells,
         })
     }
@@ -306,12 +381,10 @@ impl Track {
         pulse_s: f64,
         evidence: impl Fn(f32) -> f64,
     ) {
-        let fix = measurement(rec, config, pulse_s, evidence);
         let predicted = self.predicted(rec.ping, config);
-        if let Some((_, _, e)) = fix {
-            self.channel_evidence = e;
-        }
-        match (fix.map(|(z, r, _)| (z, r)), predicted) {
+        let offset_var = self.offset_var_at(rec.ping, config);
+        let fix = measurement(rec, config, pulse_s, &evidence, &self.offset_m, &offset_var);
+        match (fix, predicted) {
             (Some((z, r)), Some((x, p))) => {
                 let s = p[0][0] + r;
                 if (z - x[0]).abs() <= half_width_m(config, s) {
@@ -324,15 +397,17 @@ impl Track {
                         [(1.0 - k0) * p[0][0], (1.0 - k0) * p[0][1]],
                         [(1.0 - k0) * p[0][1], p[1][1] - k1 * p[0][1]],
                     ];
+                    self.offset_var_m2 = offset_var;
+                    self.update_offsets(rec, config, pulse_s, &evidence);
                     self.fixes = self.fixes.saturating_add(1);
                 } else {
-                    self.start(z, r, config);
+                    self.start(rec, config, pulse_s, &evidence);
                 }
                 self.ping = rec.ping;
                 self.misses = 0;
             }
-            (Some((z, r)), None) => {
-                self.start(z, r, config);
+            (Some(_), None) => {
+                self.start(rec, config, pulse_s, &evidence);
                 self.ping = rec.ping;
             }
             (None, Some(_)) => {
@@ -346,31 +421,82 @@ impl Track {
         }
     }
 
-    fn start(&mut self, z: f64, r: f64, config: &RangingConfig) {
+    /// Each measured channel's offset from the updated track range: a
+    /// scalar Kalman update (random walk, `offset_process_m2`), measured
+    /// with the coarse lag error at the channel's own evidence.
+    fn update_offsets(
+        &mut self,
+        rec: &PingRecord,
+        config: &RangingConfig,
+        pulse_s: f64,
+        evidence: &impl Fn(f32) -> f64,
+    ) {
+        let Some([x, _]) = self.state else { return };
+        let c = config.sound_speed.m_per_s();
+        for (ch, a) in rec.channels.iter().enumerate() {
+            let Some(a) = a else { continue };
+            let m = lag_error_m(c, pulse_s, evidence(a.snr_db));
+            let var = self.offset_var_m2[ch];
+            let k = var / (var + m * m);
+            self.offset_m[ch] += k * (a.range_m - x - self.offset_m[ch]);
+            self.offset_var_m2[ch] = (1.0 - k) * var;
+        }
+    }
+
+    /// A new (tentative) track at fix `rec`: the range its channels' mean,
+    /// each measured channel's offset from it, the others' at their prior.
+    fn start(
+        &mut self,
+        rec: &PingRecord,
+        config: &RangingConfig,
+        pulse_s: f64,
+        evidence: &impl Fn(f32) -> f64,
+    ) {
+        let zero = [0.0; CHANNELS];
+        let prior = [offset_prior_m2(config); CHANNELS];
+        // The first fix's channels define the track range (their mean).
+        let Some((z, r)) = measurement(rec, config, pulse_s, evidence, &zero, &zero) else {
+            return;
+        };
         let v = config.gate.max_speed_m_s;
+        let c = config.sound_speed.m_per_s();
         self.state = Some([z, 0.0]);
         self.p = [[r, 0.0], [0.0, v * v / 3.0]];
+        for (ch, a) in rec.channels.iter().enumerate() {
+            (self.offset_m[ch], self.offset_var_m2[ch]) = match a {
+                Some(a) => {
+                    let m = lag_error_m(c, pulse_s, evidence(a.snr_db));
+                    (a.range_m - z, m * m)
+                }
+                None => (0.0, prior[ch]),
+            };
+        }
         self.fixes = 1;
         self.misses = 0;
     }
 }
 
-/// A fix's range measurement, its variance and its channels' mean
-/// evidence: `(mean range, variance, evidence)`, when ≥ 2 channels lie
-/// within `side + tolerance` of each other.
+/// A fix's measurement of the track range and its variance, `(range,
+/// variance)`, when ≥ 2 channels lie within `side + tolerance` (plus their
+/// timing slacks) of each other: the mean over its channels of each range
+/// less its channel's offset (`offset_m`, variances `offset_var_m2`), with
+/// the coarse lag error at the summed evidence.
 fn measurement(
     rec: &PingRecord,
     config: &RangingConfig,
     pulse_s: f64,
-    evidence: impl Fn(f32) -> f64,
-) -> Option<(f64, f64, f64)> {
+    evidence: &impl Fn(f32) -> f64,
+    offset_m: &[f64; CHANNELS],
+    offset_var_m2: &[f64; CHANNELS],
+) -> Option<(f64, f64)> {
     let d = &config.detection;
     let base_m = d.array_side_m + d.consistency_tolerance_m;
-    let (mut n, mut sum, mut e) = (0usize, 0.0, 0.0);
+    let (mut n, mut sum, mut e, mut var_o) = (0usize, 0.0, 0.0, 0.0);
     for (i, a) in rec.channels.iter().enumerate() {
         let Some(a) = a else { continue };
         n += 1;
-        sum += a.range_m;
+        sum += a.range_m - offset_m[i];
+        var_o += offset_var_m2[i];
         e += evidence(a.snr_db);
         // Pairwise as `consistency::enforce` checks: side + tolerance + each
         // arrival's timing slack.
@@ -384,15 +510,9 @@ fn measurement(
     if n < 2 {
         return None;
     }
-    let c = config.sound_speed.m_per_s();
-    let sigma = c * pulse_s / (2.0 * (2.0 * e.max(1.0)).sqrt());
-    let r_circ = circumradius_m(config);
-    let spread = if n < CHANNELS {
-        r_circ * r_circ / 3.0
-    } else {
-        0.0
-    };
-    Some((sum / n as f64, sigma * sigma + spread, e / n as f64))
+    let sigma = lag_error_m(config.sound_speed.m_per_s(), pulse_s, e);
+    let nf = n as f64;
+    Some((sum / nf, sigma * sigma + var_o / (nf * nf)))
 }
 
 #[cfg(test)]
@@ -443,6 +563,9 @@ mod tests {
                 "gate.max_speed_m_s",
                 (|c: &mut RangingConfig| c.gate.max_speed_m_s = -1.0) as fn(&mut _),
             ),
+            ("gate.max_turn_rate_rad_s", |c: &mut RangingConfig| {
+                c.gate.max_turn_rate_rad_s = f64::INFINITY
+            }),
             ("gate.false_alarm_per_ping", |c: &mut RangingConfig| {
                 c.gate.false_alarm_per_ping = 0.0
             }),
@@ -466,12 +589,28 @@ mod tests {
     }
 
     #[test]
+    fn channel_floor_takes_the_lower_of_noise_and_the_fix() {
+        // A strong fix: its channel at the 1e-3 quantile of the pulse, or
+        // above what 10 noise lags reach with probability 1e-3.
+        let noise = (10.0f64 / 1e-3).ln();
+        assert!((channel_floor(400.0, 10.0) - noise).abs() < 1e-12);
+        // A weak fix: (√λ − 3.09·√½)², far below the noise level.
+        let weak = (10f64.sqrt() - 3.09 * 0.5f64.sqrt()).powi(2);
+        assert!((channel_floor(10.0, 10.0) - weak).abs() < 1e-12);
+        assert!(weak < 1.0);
+        // Below the quantile's reach: no floor; no lag: one lag.
+        assert_eq!(channel_floor(4.0, 10.0), 0.0);
+        assert_eq!(channel_floor(-3.0, 10.0), 0.0);
+        assert!((channel_floor(1e6, 0.0) - 1e3f64.ln()).abs() < 1e-12);
+    }
+
+    #[test]
     fn trusted_after_three_consistent_fixes_and_lost_after_misses() {
         let cfg = config();
         let mut t = Track::default();
         let ev = |s: f32| 10f64.powf(s as f64 / 10.0) * 40.0;
         for k in 0..3u64 {
-            assert!(t.band(&window(k), &cfg, 80, 4).is_none());
+            assert!(t.band(&window(k), &cfg, 4).is_none());
             let r = 50.0 + 0.3 * k as f64;
             t.observe(
                 &rec(k, [Some(r), Some(r + 0.2), Some(r - 0.1)]),
@@ -480,22 +619,53 @@ mod tests {
                 ev,
             );
         }
-        let g = t.band(&window(3), &cfg, 80, 4).expect("trusted");
-        let centre = 50.9 + 0.1 / 3.0;
-        let (lo, hi) = ((g.lo_s - 0.6) * 1500.0, (g.hi_s - 0.6) * 1500.0);
-        assert!(lo < centre && hi > centre, "{lo} {hi}");
-        // Narrow: a few pulse lengths, far fewer lags than the window's 2000.
-        assert!(g.cells < 80.0, "{}", g.cells);
-        assert!(g.channel_ratio < g.joint_ratio);
-        // A channel below the window's 13 dB = 20 per lag; the fix below
-        // three channels each at it; both above the noise mean.
-        assert!(g.channel_ratio < 20.0 && g.channel_ratio > 1.0);
-        assert!(g.joint_ratio < 60.0 && g.joint_ratio > g.channel_ratio);
+        let g = t.band(&window(3), &cfg, 4).expect("trusted");
+        // Each channel's predicted range: the track's plus its offset.
+        for (ch, d) in [0.0, 0.2, -0.1].into_iter().enumerate() {
+            let r = 50.9 + d;
+            assert!(g.lo_m + g.offset_m[ch] < r && g.hi_m + g.offset_m[ch] > r);
+            // The offsets are measured to within their lag error.
+            assert!(g.offset_sigma_m[ch] < 0.1, "{:?}", g.offset_sigma_m);
+        }
+        assert!((g.offset_m[1] - g.offset_m[0] - 0.2).abs() < 1e-9);
+        assert!((g.offset_m[2] - g.offset_m[0] + 0.1).abs() < 1e-9);
+        // Narrow: far fewer track ranges than the window's 2000 lags.
+        assert!(g.cells < 40.0, "{}", g.cells);
+        // The joint threshold keeps the ping's false-alarm probability over
+        // the ranges searched, below the window's three channels at 13 dB
+        // (20 each) and above their noise mean (3).
+        let pfa = cfg.gate.false_alarm_per_ping;
+        assert!((g.cells * gamma_tail(3, g.joint_ratio) / pfa - 1.0).abs() < 1e-6);
+        assert!(g.joint_ratio < 60.0 && g.joint_ratio > 3.0);
         for k in 3..13u64 {
             assert!(t.trusted(), "ping {k}");
             t.observe(&rec(k, [None; 3]), &cfg, 2e-3, ev);
         }
         assert!(!t.trusted());
+    }
+
+    #[test]
+    fn a_channel_missing_from_the_first_fix_is_learned_later() {
+        let cfg = config();
+        let mut t = Track::default();
+        let ev = |_: f32| 400.0;
+        t.observe(&rec(0, [Some(50.0), Some(50.2), None]), &cfg, 2e-3, ev);
+        let prior = t.offset_var_m2[2];
+        assert!((prior - offset_prior_m2(&cfg)).abs() < 1e-12);
+        for k in 1..4u64 {
+            t.observe(
+                &rec(k, [Some(50.0), Some(50.2), Some(49.8)]),
+                &cfg,
+                2e-3,
+                ev,
+            );
+        }
+        let g = t.band(&window(4), &cfg, 4).expect("trusted");
+        assert!(g.offset_sigma_m[2] * g.offset_sigma_m[2] < prior / 10.0);
+        // Channel 2 sits 0.3 m before channel 0 (the track's gauge is the
+        // first fix's mean): within its measured error.
+        let d = g.offset_m[2] - g.offset_m[0];
+        assert!((d + 0.2).abs() < 3.0 * g.offset_sigma_m[2], "{d}");
     }
 
     #[test]

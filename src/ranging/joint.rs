@@ -10,18 +10,19 @@
 //!    (`combine`).
 //! 4. The continuity gate (`consistency::gate`), then the channel memories.
 //!
-//! With a trusted track and `RangingConfig::gate` on, steps 1–3 are first
-//! tried inside the track's gate (`gate`): each channel at the gate's
-//! channel threshold, the same consistency check, then the fix must carry
-//! the gate's joint threshold with ≥ 2 channels. A gate that finds no fix
-//! leaves the window to steps 1–3 as without a gate. Then the track takes
-//! the ping.
+//! With a trusted track and `RangingConfig::gate` on, the ping is first
+//! detected jointly inside the track's gate (`gate`): the three channels'
+//! coarse statistics summed where each track range puts each channel's
+//! arrival, against the gate's joint threshold; then each channel decided
+//! around its arrival at the best range, the same consistency check, ≥ 2
+//! channels. A gate that finds no fix leaves the window to steps 1–3 as
+//! without a gate. Then the track takes the ping.
 
 use super::combine::Combiner;
 use super::config::RangingConfig;
 use super::consistency;
 use super::decide::{Band, Decider, View, Window};
-use super::gate::{GateBand, Track};
+use super::gate::{self, GateBand, Track};
 use super::record::{ChannelArrival, PingRecord, CHANNELS};
 
 /// What one ping's decision carries over to the next.
@@ -52,14 +53,11 @@ pub(crate) fn decide_ping(
         emission_s: w.emission_s,
         channels: [None; CHANNELS],
     };
-    let gated = memory
-        .track
-        .band(w, config, decider.pulse_samples(), decider.step())
-        .map(|g| {
-            memory.gated += 1;
-            gated_fix(decider, views, w, &prev, &g, config, &mut rec);
-            rec.detected_count() >= 2
-        });
+    let gated = memory.track.band(w, config, decider.step()).map(|g| {
+        memory.gated += 1;
+        gated_fix(decider, views, w, &prev, &g, config, &mut rec);
+        rec.detected_count() >= 2
+    });
     if gated != Some(true) {
         rec.channels = [None; CHANNELS];
         for ch in 0..CHANNELS {
@@ -87,8 +85,12 @@ pub(crate) fn decide_ping(
     rec
 }
 
-/// Steps 1–2 inside the gate `g`, then the joint threshold: fewer than two
-/// channels, or a summed evidence below `g.joint_ratio`, leave `rec` empty.
+/// The track gate's joint detection (`ranging::gate`): the channels'
+/// coarse statistics summed at the arrivals each track range in `g` puts
+/// them at (each channel at its predicted offset), maximised over the
+/// ranges; above `g.joint_ratio` each channel is decided in a band around
+/// its arrival at that range (single-path fit, its own floor), then the
+/// same consistency check. Fewer than two channels leave `rec` empty.
 fn gated_fix(
     decider: &mut Decider,
     views: &[View; CHANNELS],
@@ -98,24 +100,77 @@ fn gated_fix(
     config: &RangingConfig,
     rec: &mut PingRecord,
 ) {
+    let c = config.sound_speed.m_per_s();
+    let fs = config.sample_rate_hz;
+    let step = decider.step().max(1) as f64;
+    let lag_m = c * step / fs;
+    let (qa, qb) = decider.lag_range(w);
+    let mut noise = [0.0; CHANNELS];
     for ch in 0..CHANNELS {
-        rec.channels[ch] =
-            decider.decide_gated(&views[ch], w, prev[ch], g.lo_s, g.hi_s, g.channel_ratio);
+        noise[ch] = decider.coarse_noise(&views[ch], qa, qb);
+        if !(noise[ch].is_finite() && noise[ch] > 0.0) {
+            return;
+        }
+    }
+    // Each channel's statistic at the lag its arrival at `range_m` falls on
+    // (a marked lag, NaN, holds no evidence).
+    let at = |ch: usize, range_m: f64| {
+        let q = (g.arrival_s(ch, range_m, w.emission_s, c) * fs / step).round() as i64;
+        let x = views[ch].coarse_at(q) as f64 / noise[ch];
+        if x.is_nan() {
+            0.0
+        } else {
+            x
+        }
+    };
+    let mut best = (f64::NEG_INFINITY, g.lo_m, [0.0; CHANNELS]);
+    for k in 0..g.cells as usize {
+        let range_m = g.lo_m + k as f64 * lag_m;
+        let each = [0, 1, 2].map(|ch| at(ch, range_m));
+        let sum: f64 = each.iter().sum();
+        if sum > best.0 {
+            best = (sum, range_m, each);
+        }
+    }
+    let (sum, range_m, each) = best;
+    if !sum.is_finite() || sum < g.joint_ratio {
+        return;
+    }
+    // Where each channel's arrival lies: the joint peak's lag error at the
+    // fix's evidence (the sum less its noise mean) and the offset's own.
+    let pulse_s = decider.pulse_samples() as f64 / fs;
+    let joint_m = gate::lag_error_m(c, pulse_s, sum - CHANNELS as f64);
+    let mut bands = [(0.0, 0.0); CHANNELS];
+    let mut floors = [0.0; CHANNELS];
+    for ch in 0..CHANNELS {
+        let h_m = gate::GATE_SIGMAS * joint_m.hypot(g.offset_sigma_m[ch]) + 0.5 * lag_m;
+        let t = g.arrival_s(ch, range_m, w.emission_s, c);
+        bands[ch] = (t - h_m / c, t + h_m / c);
+        // The channel's floor: the 1e-3 quantile of its statistic under the
+        // pulse the other channels carry.
+        let others: f64 = (0..CHANNELS)
+            .filter(|&j| j != ch)
+            .map(|j| each[j] - 1.0)
+            .sum();
+        let lags = (2.0 * h_m / lag_m).ceil() + 1.0;
+        floors[ch] = gate::channel_floor(others / (CHANNELS - 1) as f64, lags);
+        rec.channels[ch] = decider.decide_gated(
+            &views[ch],
+            w,
+            prev[ch],
+            bands[ch].0,
+            bands[ch].1,
+            floors[ch],
+        );
     }
     consistency::enforce(rec, config, &mut |ch, lo_s, hi_s| {
-        let (lo, hi) = (lo_s.max(g.lo_s), hi_s.min(g.hi_s));
+        let (lo, hi) = (lo_s.max(bands[ch].0), hi_s.min(bands[ch].1));
         if hi <= lo {
             return None;
         }
-        decider.decide_gated(&views[ch], w, prev[ch], lo, hi, g.channel_ratio)
+        decider.decide_gated(&views[ch], w, prev[ch], lo, hi, floors[ch])
     });
-    let evidence: f64 = rec
-        .channels
-        .iter()
-        .flatten()
-        .map(|a| decider.evidence(a.snr_db))
-        .sum();
-    if rec.detected_count() < 2 || evidence < g.joint_ratio {
+    if rec.detected_count() < 2 {
         rec.channels = [None; CHANNELS];
     }
 }
