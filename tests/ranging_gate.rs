@@ -75,7 +75,12 @@ fn gate_loses_nothing_at_0_db() {
         off.detected, off.expected, on.detected, on.expected, on.gated
     );
     assert!(on.gated > 0, "the gate never opened");
-    assert!(on.detected >= off.detected, "{} < {}", on.detected, off.detected);
+    assert!(
+        on.detected >= off.detected,
+        "{} < {}",
+        on.detected,
+        off.detected
+    );
 }
 
 #[test]
@@ -139,4 +144,65 @@ fn gated_output_does_not_depend_on_chunking() {
     for (s, w) in slow.iter().zip(&whole) {
         assert_eq!(s.detected_count(), w.detected_count(), "ping {}", w.ping);
     }
+}
+
+/// A dead hydrophone (all zeros: no noise level) leaves the gate to the
+/// other two channels, summed against their own threshold: nothing is
+/// reported on it, and the gate still detects more than the whole window.
+#[test]
+fn a_dead_channel_leaves_the_gate_to_the_other_two() {
+    use tracking_buoy::ranging::RangingCore;
+    use tracking_buoy::synth::{frames_for, gate_trial, CaptureSynth};
+    let count = |gate: bool| {
+        let mut per_channel = [0usize; 3];
+        let mut gated = 0;
+        for seed in 1000..1002u64 {
+            let cfg = gate_trial::config(seed, -6.0, 0.0);
+            let acq = gate_trial::config(seed ^ 0x5eed, gate_trial::ACQUISITION_SNR_DB, 0.0);
+            let fs = cfg.sample_rate_hz;
+            let n = frames_for(gate_trial::ACQUISITION_S + SECONDS, fs) as usize;
+            let acq_n = (gate_trial::ACQUISITION_S * fs).round() as usize;
+            let mut x = [vec![0f32; n], vec![0f32; n], vec![0f32; n]];
+            let mut y = [vec![0f32; n], vec![0f32; n], vec![0f32; n]];
+            let [a, b, c] = &mut x;
+            CaptureSynth::new(cfg)
+                .unwrap()
+                .render(a, b, c, &mut |_| {})
+                .unwrap();
+            let [a, b, c] = &mut y;
+            CaptureSynth::new(acq)
+                .unwrap()
+                .render(a, b, c, &mut |_| {})
+                .unwrap();
+            for ch in 0..2 {
+                let (d, s) = (&mut x[ch], &y[ch]);
+                d[..acq_n].copy_from_slice(&s[..acq_n]);
+            }
+            x[2].fill(0.0);
+            let mut rc = cfg.ranging_config();
+            rc.gate.enabled = gate;
+            let mut core = RangingCore::new(rc).unwrap();
+            let first = (gate_trial::ACQUISITION_S / cfg.interval_s).round() as u64;
+            core.push_planar_f32(&x[0], &x[1], &x[2], &mut |r| {
+                if r.ping >= first {
+                    for (k, a) in r.channels.iter().enumerate() {
+                        per_channel[k] += usize::from(a.is_some());
+                    }
+                }
+            })
+            .unwrap();
+            gated += core.gated_pings();
+        }
+        (per_channel, gated)
+    };
+    let (off, _) = count(false);
+    let (on, gated) = count(true);
+    println!("dead channel 2, -6 dB: no gate {off:?}, gate {on:?}, gated windows {gated}");
+    assert!(gated > 0, "the gate never opened");
+    assert_eq!(on[2], 0);
+    assert_eq!(off[2], 0);
+    // Measured: 8 + 8 of the 2 × 98 pings without the gate, 48 + 48 with
+    // it (before session 8's dead-channel rule the gate gave up on the
+    // ping: 8 + 8). At least half that gain.
+    assert!(on[0] + on[1] >= off[0] + off[1] + 40, "{on:?} vs {off:?}");
 }

@@ -60,7 +60,9 @@
 //! half a lag. It must reach [`channel_floor`]: the lower of what noise
 //! alone reaches in the band and what a channel hearing the other channels'
 //! pulse shows, each missed with probability 1e-3. Then the consistency
-//! check; fewer than two channels: no fix.
+//! check; fewer than two channels: no fix. A dead channel (all zeros, no
+//! noise level) holds no evidence: the other two are summed against the
+//! two-channel threshold, `Q·Q₂(t) = P_fa`.
 //!
 //! **Lost.** A track with per-ping detection probability `p_d ≥ 0.5` (below
 //! that a gate is not worth holding) misses `n` pings in a row with
@@ -191,8 +193,9 @@ pub(crate) struct GateBand {
     pub offset_m: [f64; CHANNELS],
     /// Their standard deviations, m.
     pub offset_sigma_m: [f64; CHANNELS],
-    /// The joint statistic's threshold `t_J`.
-    pub joint_ratio: f64,
+    /// The joint statistic's threshold `t_J` for two and for three live
+    /// channels (a dead channel, without a noise level, holds no evidence).
+    pub joint_ratio: [f64; CHANNELS - 1],
     /// Track ranges searched, `Q`.
     pub cells: f64,
 }
@@ -367,7 +370,7 @@ impl Track {
             offset_sigma_m: self
                 .offset_var_at(w.ping, config)
                 .map(|v| v.max(0.0).sqrt()),
-            joint_ratio: gamma_tail_inverse(CHANNELS as u32, pfa / cells),
+            joint_ratio: [2, 3].map(|k| gamma_tail_inverse(k, pfa / cells)),
             cells,
         })
     }
@@ -635,8 +638,11 @@ mod tests {
         // the ranges searched, below the window's three channels at 13 dB
         // (20 each) and above their noise mean (3).
         let pfa = cfg.gate.false_alarm_per_ping;
-        assert!((g.cells * gamma_tail(3, g.joint_ratio) / pfa - 1.0).abs() < 1e-6);
-        assert!(g.joint_ratio < 60.0 && g.joint_ratio > 3.0);
+        for (k, t) in [(2, g.joint_ratio[0]), (3, g.joint_ratio[1])] {
+            assert!((g.cells * gamma_tail(k, t) / pfa - 1.0).abs() < 1e-6);
+        }
+        assert!(g.joint_ratio[1] < 60.0 && g.joint_ratio[1] > 3.0);
+        assert!(g.joint_ratio[0] < g.joint_ratio[1] && g.joint_ratio[0] > 2.0);
         for k in 3..13u64 {
             assert!(t.trusted(), "ping {k}");
             t.observe(&rec(k, [None; 3]), &cfg, 2e-3, ev);

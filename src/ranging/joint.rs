@@ -105,19 +105,24 @@ fn gated_fix(
     let step = decider.step().max(1) as f64;
     let lag_m = c * step / fs;
     let (qa, qb) = decider.lag_range(w);
+    // A channel without a noise level (a dead channel, all zeros) holds no
+    // evidence: the others are summed against their own threshold.
     let mut noise = [0.0; CHANNELS];
+    let mut live = [false; CHANNELS];
     for ch in 0..CHANNELS {
         noise[ch] = decider.coarse_noise(&views[ch], qa, qb);
-        if !(noise[ch].is_finite() && noise[ch] > 0.0) {
-            return;
-        }
+        live[ch] = noise[ch].is_finite() && noise[ch] > 0.0;
     }
+    let n_live = live.iter().filter(|&&l| l).count();
+    let Some(&joint_ratio) = g.joint_ratio.get(n_live.wrapping_sub(2)) else {
+        return;
+    };
     // Each channel's statistic at the lag its arrival at `range_m` falls on
     // (a marked lag, NaN, holds no evidence).
     let at = |ch: usize, range_m: f64| {
         let q = (g.arrival_s(ch, range_m, w.emission_s, c) * fs / step).round() as i64;
         let x = views[ch].coarse_at(q) as f64 / noise[ch];
-        if x.is_nan() {
+        if !live[ch] || x.is_nan() {
             0.0
         } else {
             x
@@ -133,27 +138,27 @@ fn gated_fix(
         }
     }
     let (sum, range_m, each) = best;
-    if !sum.is_finite() || sum < g.joint_ratio {
+    if !sum.is_finite() || sum < joint_ratio {
         return;
     }
     // Where each channel's arrival lies: the joint peak's lag error at the
     // fix's evidence (the sum less its noise mean) and the offset's own.
     let pulse_s = decider.pulse_samples() as f64 / fs;
-    let joint_m = gate::lag_error_m(c, pulse_s, sum - CHANNELS as f64);
+    let joint_m = gate::lag_error_m(c, pulse_s, sum - n_live as f64);
     let mut bands = [(0.0, 0.0); CHANNELS];
     let mut floors = [0.0; CHANNELS];
-    for ch in 0..CHANNELS {
+    for ch in (0..CHANNELS).filter(|&ch| live[ch]) {
         let h_m = gate::GATE_SIGMAS * joint_m.hypot(g.offset_sigma_m[ch]) + 0.5 * lag_m;
         let t = g.arrival_s(ch, range_m, w.emission_s, c);
         bands[ch] = (t - h_m / c, t + h_m / c);
         // The channel's floor: the 1e-3 quantile of its statistic under the
         // pulse the other channels carry.
         let others: f64 = (0..CHANNELS)
-            .filter(|&j| j != ch)
+            .filter(|&j| j != ch && live[j])
             .map(|j| each[j] - 1.0)
             .sum();
         let lags = (2.0 * h_m / lag_m).ceil() + 1.0;
-        floors[ch] = gate::channel_floor(others / (CHANNELS - 1) as f64, lags);
+        floors[ch] = gate::channel_floor(others / (n_live - 1) as f64, lags);
         rec.channels[ch] = decider.decide_gated(
             &views[ch],
             w,
@@ -165,7 +170,7 @@ fn gated_fix(
     }
     consistency::enforce(rec, config, &mut |ch, lo_s, hi_s| {
         let (lo, hi) = (lo_s.max(bands[ch].0), hi_s.min(bands[ch].1));
-        if hi <= lo {
+        if !live[ch] || hi <= lo {
             return None;
         }
         decider.decide_gated(&views[ch], w, prev[ch], lo, hi, floors[ch])
