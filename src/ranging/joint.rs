@@ -114,8 +114,10 @@ fn gated_fix(
         live[ch] = noise[ch].is_finite() && noise[ch] > 0.0;
     }
     let n_live = live.iter().filter(|&&l| l).count();
-    let Some(&joint_ratio) = g.joint_ratio.get(n_live.wrapping_sub(2)) else {
-        return;
+    let joint_ratio = match n_live {
+        2 => g.joint_ratio[0],
+        3 => g.joint_ratio[1],
+        _ => return,
     };
     // Each channel's statistic at the lag its arrival at `range_m` falls on
     // (a marked lag, NaN, holds no evidence).
@@ -131,7 +133,7 @@ fn gated_fix(
     let mut best = (f64::NEG_INFINITY, g.lo_m, [0.0; CHANNELS]);
     for k in 0..g.cells as usize {
         let range_m = g.lo_m + k as f64 * lag_m;
-        let each = [0, 1, 2].map(|ch| at(ch, range_m));
+        let each: [f64; CHANNELS] = std::array::from_fn(|ch| at(ch, range_m));
         let sum: f64 = each.iter().sum();
         if sum > best.0 {
             best = (sum, range_m, each);
@@ -151,8 +153,9 @@ fn gated_fix(
         let h_m = gate::GATE_SIGMAS * joint_m.hypot(g.offset_sigma_m[ch]) + 0.5 * lag_m;
         let t = g.arrival_s(ch, range_m, w.emission_s, c);
         bands[ch] = (t - h_m / c, t + h_m / c);
-        // The channel's floor: the 1e-3 quantile of its statistic under the
-        // pulse the other channels carry.
+        // The channel's floor (`gate::channel_floor`): what noise alone
+        // reaches in its band, or the 1e-3 quantile of its statistic under
+        // the pulse the other channels carry, whichever is lower.
         let others: f64 = (0..CHANNELS)
             .filter(|&j| j != ch && live[j])
             .map(|j| each[j] - 1.0)
