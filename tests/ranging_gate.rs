@@ -14,19 +14,19 @@ const SECONDS: f64 = 10.0;
 // Measured (`cargo run --profile test --example gate_snr -- --seeds 2
 // --seconds 10`, the same seeds and lengths, default
 // `false_alarm_per_ping` 3e-5, the joint gate of session 8): at −6 dB the
-// gate detects 85.4 % (251/294) of the channel-pings, 36 of them more than
+// gate detects 88.8 % (261/294) of the channel-pings, 25 of them more than
 // 0.5 m off; without it 55.1 % (162/294), 15 off. At 0 dB both detect all
 // 294. The 16 noise-run seeds: 394 silent windows, 0 arrivals.
 
-/// Detection with the gate at −6 dB, at least: measured 85.4 % minus 4
+/// Detection with the gate at −6 dB, at least: measured 88.8 % minus 4
 /// points.
-const MIN_GATED_DETECTION: f64 = 0.81;
+const MIN_GATED_DETECTION: f64 = 0.848;
 /// The gate's gain over the whole window at −6 dB, at least: measured
-/// 30.3 points, half of it.
-const MIN_GAIN: f64 = 0.15;
-/// Fixes more than 0.5 m off with the gate at −6 dB, at most: measured 36
+/// 33.7 points, half of it.
+const MIN_GAIN: f64 = 0.168;
+/// Fixes more than 0.5 m off with the gate at −6 dB, at most: measured 25
 /// plus 15 %, rounded up.
-const MAX_GATED_WRONG: usize = 42;
+const MAX_GATED_WRONG: usize = 29;
 
 fn total(seeds: std::ops::Range<u64>, snr_db: f64, drop: f64, gate: bool) -> GateScore {
     let mut t = GateScore::default();
@@ -201,8 +201,8 @@ fn a_dead_channel_leaves_the_gate_to_the_other_two() {
     assert!(gated > 0, "the gate never opened");
     assert_eq!(on[2], 0);
     assert_eq!(off[2], 0);
-    // Measured: 8 + 8 of the 2 × 98 pings without the gate, 48 + 48 with
+    // Measured: 8 + 8 of the 2 × 98 pings without the gate, 49 + 49 with
     // it (before session 8's dead-channel rule the gate gave up on the
     // ping: 8 + 8). At least half that gain.
-    assert!(on[0] + on[1] >= off[0] + off[1] + 40, "{on:?} vs {off:?}");
+    assert!(on[0] + on[1] >= off[0] + off[1] + 41, "{on:?} vs {off:?}");
 }

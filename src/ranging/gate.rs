@@ -57,12 +57,16 @@
 //! path, `Decider::decide_gated`) in a band around its arrival at the best
 //! range: `± GATE_SIGMAS` of the joint peak's lag error (at the sum's
 //! evidence less its noise mean) combined with the offset's error, plus
-//! half a lag. It must reach [`channel_floor`]: the lower of what noise
-//! alone reaches in the band and what a channel hearing the other channels'
-//! pulse shows, each missed with probability 1e-3. Then the consistency
-//! check; fewer than two channels: no fix. A dead channel (all zeros, no
-//! noise level) holds no evidence: the other two are summed against the
-//! two-channel threshold, `Q·Q₂(t) = P_fa`.
+//! half a lag. Its band's highest statistic must reach `channel_floor`:
+//! the lower of what noise alone reaches in the band and what a channel
+//! hearing the other channels' pulse shows, each missed with probability
+//! 1e-3. Its candidate is the band's most probable lag given the fix
+//! (`joint::prior_lag`: the lag's log-likelihood ratio, its coarse
+//! statistic, plus the fix's Gaussian log prior), not the band's highest
+//! lag: a weak channel's own peak wanders further than the fix does. Then
+//! the consistency check; fewer than two channels: no fix. A dead channel
+//! (all zeros, no noise level) holds no evidence: the other two are summed
+//! against the two-channel threshold, `Q·Q₂(t) = P_fa`.
 //!
 //! **Lost.** A track with per-ping detection probability `p_d ≥ 0.5` (below
 //! that a gate is not worth holding) misses `n` pings in a row with

@@ -149,8 +149,11 @@ fn gated_fix(
     let joint_m = gate::lag_error_m(c, pulse_s, sum - n_live as f64);
     let mut bands = [(0.0, 0.0); CHANNELS];
     let mut floors = [0.0; CHANNELS];
+    let mut lags_at = [None; CHANNELS];
+    let mut priors = [(0.0, 1.0); CHANNELS];
     for ch in (0..CHANNELS).filter(|&ch| live[ch]) {
-        let h_m = gate::GATE_SIGMAS * joint_m.hypot(g.offset_sigma_m[ch]) + 0.5 * lag_m;
+        let sigma_m = joint_m.hypot(g.offset_sigma_m[ch]);
+        let h_m = gate::GATE_SIGMAS * sigma_m + 0.5 * lag_m;
         let t = g.arrival_s(ch, range_m, w.emission_s, c);
         bands[ch] = (t - h_m / c, t + h_m / c);
         // The channel's floor (`gate::channel_floor`): what noise alone
@@ -162,25 +165,65 @@ fn gated_fix(
             .sum();
         let lags = (2.0 * h_m / lag_m).ceil() + 1.0;
         floors[ch] = gate::channel_floor(others / (n_live - 1) as f64, lags);
-        rec.channels[ch] = decider.decide_gated(
-            &views[ch],
-            w,
-            prev[ch],
-            bands[ch].0,
-            bands[ch].1,
-            floors[ch],
-        );
+        priors[ch] = (t * fs / step, sigma_m * fs / (c * step));
+        lags_at[ch] = prior_lag(&views[ch], noise[ch], bands[ch], priors[ch], fs / step);
+        rec.channels[ch] = lags_at[ch].and_then(|(lag, top)| {
+            (top >= floors[ch]).then(|| {
+                decider.decide_gated(&views[ch], w, prev[ch], bands[ch].0, bands[ch].1, 0.0, lag)
+            })?
+        });
     }
     consistency::enforce(rec, config, &mut |ch, lo_s, hi_s| {
         let (lo, hi) = (lo_s.max(bands[ch].0), hi_s.min(bands[ch].1));
         if !live[ch] || hi <= lo {
             return None;
         }
-        decider.decide_gated(&views[ch], w, prev[ch], lo, hi, floors[ch])
+        let (lag, top) = prior_lag(&views[ch], noise[ch], (lo, hi), priors[ch], fs / step)?;
+        if top < floors[ch] {
+            return None;
+        }
+        decider.decide_gated(&views[ch], w, prev[ch], lo, hi, 0.0, lag)
     });
     if rec.detected_count() < 2 {
         rec.channels = [None; CHANNELS];
     }
+}
+
+/// The channel's most probable coarse lag in `band` (s) given the joint
+/// fix, and the band's highest statistic: `(lag, highest)`, `None` when the
+/// band holds no lag. For a pulse of unknown amplitude and phase the log
+/// likelihood ratio at lag `l` is its coarse statistic `P(l)` (power over
+/// the noise mean; under noise alone `ln Λ ~ χ²(2)/2`, the unit
+/// exponential); the fix puts the arrival at `prior = (centre, sd)`, in
+/// lags, Gaussian. So the lag maximises `P(l) − (l − centre)²/(2 sd²)`.
+/// `lags_per_s` converts the band to lags.
+fn prior_lag(
+    view: &View,
+    noise: f64,
+    band: (f64, f64),
+    prior: (f64, f64),
+    lags_per_s: f64,
+) -> Option<(i64, f64)> {
+    let (a, b) = (
+        (band.0 * lags_per_s).ceil() as i64,
+        (band.1 * lags_per_s).floor() as i64,
+    );
+    let (centre, sd) = (prior.0, prior.1.max(f64::MIN_POSITIVE));
+    let mut best: Option<(i64, f64)> = None;
+    let mut highest = f64::NEG_INFINITY;
+    for q in a..=b {
+        let p = view.coarse_at(q) as f64 / noise;
+        if p.is_nan() {
+            continue;
+        }
+        highest = highest.max(p);
+        let d = (q as f64 - centre) / sd;
+        let score = p - 0.5 * d * d;
+        if best.map_or(true, |(_, s)| score > s) {
+            best = Some((q, score));
+        }
+    }
+    best.map(|(q, _)| (q, highest))
 }
 
 /// A second pass at the usual threshold, restricted to `[lo_s, hi_s)`.

@@ -1,5 +1,5 @@
 //! Model-predictive tracking controller: the baseline the paper compares
-//! against ("MPC tracking", its ref. [20]), built for the same buoy model.
+//! against ("MPC tracking", its ref. \[20\]), built for the same buoy model.
 //!
 //! Each control step (default 0.2 s, one ping):
 //! 1. predict the UUV over the horizon with a constant-velocity model fitted

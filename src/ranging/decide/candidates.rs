@@ -43,20 +43,16 @@ impl Decider {
         let (qa, qb) = (call.qa, call.qb);
         let lo = (qa - 1 - v.coarse_base).max(0) as usize;
         let hi = ((qb + 1 - v.coarse_base).max(0) as usize).min(v.coarse.len());
-        let fs = self.pulse.model.fs;
-        // Inside a track gate only the gate's highest coarse lag is a
-        // candidate (the statistic whose noise-only tail `ranging::gate`
-        // derives the threshold from; a noise peak ahead of the pulse in
-        // the gate would otherwise be taken first).
-        let gate_peak = matches!(call.mode, Mode::Gate(_)).then(|| {
-            let (first, last) = (call.earliest_s * fs - self.pulse.ds as f64, call.end_s * fs);
-            (lo + 1..hi.saturating_sub(1))
-                .filter(|&i| {
-                    let n = ((v.coarse_base + i as i64) * self.p.step) as f64;
-                    n >= first && n < last && !v.coarse[i].is_nan()
-                })
-                .max_by(|&a, &b| v.coarse[a].total_cmp(&v.coarse[b]).then(b.cmp(&a)))
-        });
+        // In a track gate's joint fix the only candidate is the lag the
+        // joint detection puts the channel's arrival on.
+        let gate_peak = match call.mode {
+            Mode::Gate { lag, .. } => Some(
+                usize::try_from(lag - v.coarse_base)
+                    .ok()
+                    .filter(|&i| i > lo && i + 1 < hi && !v.coarse[i].is_nan()),
+            ),
+            _ => None,
+        };
         Scan {
             i: lo + 1,
             end: hi.saturating_sub(1),
@@ -94,7 +90,7 @@ impl Decider {
             }
             let p = p32 as f64;
             let (pl, pr) = (v.coarse[i - 1] as f64, v.coarse[i + 1] as f64);
-            if !(p >= pl && p > pr) {
+            if scan.gate_peak.is_none() && !(p >= pl && p > pr) {
                 continue;
             }
             let cq = q * self.p.step;

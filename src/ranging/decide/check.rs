@@ -148,7 +148,7 @@ impl Decider {
     pub(super) fn strong_enough(&self, amp: f64, sigma2: f64, mode: Mode) -> bool {
         let share = match mode {
             Mode::Search => SEARCH_EVIDENCE_SHARE,
-            Mode::Confirm | Mode::Gate(_) => 1.0,
+            Mode::Confirm | Mode::Gate { .. } => 1.0,
         };
         explains_threshold(
             amp,

@@ -202,11 +202,12 @@ pub(crate) enum Mode {
     /// statistic) point to, at `confirm_threshold_db`: single-path fits
     /// only, and what it finds is flagged `Marginal`.
     Confirm,
-    /// A search of the track gate (`ranging::gate`) at the candidate
-    /// threshold the gate's false-alarm probability gives (coarse power over
-    /// its noise mean, linear): like a confirmation, single-path fits only,
-    /// the fit must explain the whole threshold, flagged `Marginal`.
-    Gate(f64),
+    /// A channel of the track gate's joint fix (`ranging::gate`): the one
+    /// candidate is the coarse lag `lag` the joint detection puts its
+    /// arrival on (taken as the lobe's top), at `ratio` (coarse power over
+    /// its noise mean, linear); like a confirmation, single-path fits only,
+    /// the fit must explain `ratio`, flagged `Marginal`.
+    Gate { ratio: f64, lag: i64 },
 }
 
 impl Mode {
@@ -447,7 +448,7 @@ impl Decider {
         match mode {
             Mode::Search => self.p.thr_ratio,
             Mode::Confirm => self.p.confirm_ratio,
-            Mode::Gate(ratio) => ratio,
+            Mode::Gate { ratio, .. } => ratio,
         }
     }
 
@@ -492,9 +493,11 @@ impl Decider {
         )
     }
 
-    /// Decides one channel inside the track gate `[lo_s, hi_s)` at the
-    /// gate's candidate threshold `ratio` (coarse power over its noise mean,
-    /// linear; `ranging::gate`). What it finds is flagged `Marginal`.
+    /// Decides one channel of a track gate's joint fix: its candidate at
+    /// coarse lag `lag`, its arrival inside `[lo_s, hi_s)`, at `ratio`
+    /// (coarse power over its noise mean, linear; `ranging::gate`). What it
+    /// finds is flagged `Marginal`.
+    #[allow(clippy::too_many_arguments)]
     pub fn decide_gated(
         &mut self,
         v: &View,
@@ -503,8 +506,10 @@ impl Decider {
         lo_s: f64,
         hi_s: f64,
         ratio: f64,
+        lag: i64,
     ) -> Option<ChannelArrival> {
-        self.decide_mode(v, w, prev_arrival_s, Some((lo_s, hi_s)), Mode::Gate(ratio))
+        let mode = Mode::Gate { ratio, lag };
+        self.decide_mode(v, w, prev_arrival_s, Some((lo_s, hi_s)), mode)
     }
 
     fn decide_mode(
@@ -554,7 +559,10 @@ impl Decider {
             }
             // 3. Hypotheses and their scores: the candidate's fits.
             let a_coarse = (c.p as f64 / self.pulse.unit_coarse).sqrt();
-            let top = self.lobe_top(v, c.q, c.p) * self.p.step;
+            let top = match mode {
+                Mode::Gate { .. } => c.cq,
+                _ => self.lobe_top(v, c.q, c.p) * self.p.step,
+            };
             if let Some(acc) = self.evaluate(v, c.cq, top, sigma2, a_coarse, mode) {
                 // 4. The first consistent arrival.
                 let arrival_s = acc.tau / fs;
