@@ -28,6 +28,17 @@ const MIN_GAIN: f64 = 0.168;
 /// plus 15 %, rounded up.
 const MAX_GATED_WRONG: usize = 29;
 
+/// The three channels of `cfg`'s capture, `frames` long.
+fn render(cfg: tracking_buoy::synth::SynthConfig, frames: usize) -> [Vec<f32>; 3] {
+    let mut x = [vec![0f32; frames], vec![0f32; frames], vec![0f32; frames]];
+    let [a, b, c] = &mut x;
+    tracking_buoy::synth::CaptureSynth::new(cfg)
+        .unwrap()
+        .render(a, b, c, &mut |_| {})
+        .unwrap();
+    x
+}
+
 fn total(seeds: std::ops::Range<u64>, snr_db: f64, drop: f64, gate: bool) -> GateScore {
     let mut t = GateScore::default();
     for k in seeds {
@@ -104,15 +115,10 @@ fn gated_noise_only_windows_make_no_false_fix() {
 #[test]
 fn gated_output_does_not_depend_on_chunking() {
     use tracking_buoy::ranging::{naive, RangingCore};
-    use tracking_buoy::synth::{frames_for, gate_trial, CaptureSynth};
+    use tracking_buoy::synth::{frames_for, gate_trial};
     let cfg = gate_trial::config(7, 0.0, 0.3);
     let n = frames_for(4.0, cfg.sample_rate_hz) as usize;
-    let mut x = [vec![0f32; n], vec![0f32; n], vec![0f32; n]];
-    let [a, b, c] = &mut x;
-    CaptureSynth::new(cfg)
-        .unwrap()
-        .render(a, b, c, &mut |_| {})
-        .unwrap();
+    let x = render(cfg, n);
     let mut rc = cfg.ranging_config();
     rc.gate.enabled = true;
     let run = |chunks: &[usize]| {
@@ -152,7 +158,7 @@ fn gated_output_does_not_depend_on_chunking() {
 #[test]
 fn a_dead_channel_leaves_the_gate_to_the_other_two() {
     use tracking_buoy::ranging::RangingCore;
-    use tracking_buoy::synth::{frames_for, gate_trial, CaptureSynth};
+    use tracking_buoy::synth::{frames_for, gate_trial};
     let count = |gate: bool| {
         let mut per_channel = [0usize; 3];
         let mut gated = 0;
@@ -162,18 +168,8 @@ fn a_dead_channel_leaves_the_gate_to_the_other_two() {
             let fs = cfg.sample_rate_hz;
             let n = frames_for(gate_trial::ACQUISITION_S + SECONDS, fs) as usize;
             let acq_n = (gate_trial::ACQUISITION_S * fs).round() as usize;
-            let mut x = [vec![0f32; n], vec![0f32; n], vec![0f32; n]];
-            let mut y = [vec![0f32; n], vec![0f32; n], vec![0f32; n]];
-            let [a, b, c] = &mut x;
-            CaptureSynth::new(cfg)
-                .unwrap()
-                .render(a, b, c, &mut |_| {})
-                .unwrap();
-            let [a, b, c] = &mut y;
-            CaptureSynth::new(acq)
-                .unwrap()
-                .render(a, b, c, &mut |_| {})
-                .unwrap();
+            let mut x = render(cfg, n);
+            let y = render(acq, acq_n);
             for ch in 0..2 {
                 let (d, s) = (&mut x[ch], &y[ch]);
                 d[..acq_n].copy_from_slice(&s[..acq_n]);
