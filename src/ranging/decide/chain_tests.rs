@@ -330,3 +330,146 @@ fn a_direct_path_its_echo_nearly_cancels_keeps_its_edges() {
     // Measured 7 of 8: seed 3 accepts a single path 0.59 m early (open).
     assert!(good >= 7, "{seen:?}");
 }
+
+/// The session-8 mechanism (docs/ranging.md, "Session 8: two-path bias"):
+/// a resonator pulse (Q 12.8, τ = 16 samples at 40 kHz) at 18.6 dB with
+/// its inverted surface echo (×−0.9) 4.76 samples behind, the draw of
+/// sweep seed 1 index 96. Exact maximum likelihood on fine delay grids
+/// (no nuisance terms: white noise only), 20 noise seeds:
+/// - one path: every seed late (the pair's sum rises like one path a
+///   couple of samples late with another carrier phase);
+/// - two paths, the echo's complex amplitude free: unbiased, but its
+///   outliers take an echo stronger than the direct path;
+/// - two paths, the echo a real multiple `c`, `|c| ≤ 1`, of the direct
+///   path (the physics of a surface reflection): near the bound.
+/// - the residual drop from one path to two straddles `LR_MARGIN`.
+#[test]
+#[allow(clippy::needless_range_loop)]
+fn a_hidden_surface_echo_biases_the_single_path_late() {
+    let (q, snr, delay, gain) = (12.8, 18.6, 4.76, -0.9);
+    let wf = Waveform::default().with_envelope(crate::waveform::Envelope::Resonator { q });
+    let t0 = 800.3;
+    let model = crate::ranging::fit::PulseModel::new(wf, FS);
+    let crb_cm =
+        100.0 * crate::ranging::crb::two_path_range_std_m(&wf, FS, snr, delay, gain, 1500.0);
+    let to_cm = |t: f64| (t - t0) / FS * 1500.0 * 100.0;
+    let s2 = SIGMA * SIGMA;
+    let (mut one, mut free, mut real, mut drops) = (vec![], vec![], vec![], vec![]);
+    for seed in 1..=20u64 {
+        let raw = render(
+            Event::Echo {
+                snr_db: snr,
+                gain,
+                delay,
+            },
+            &wf,
+            t0,
+            seed,
+        );
+        let n_lo = (t0 - 30.0) as usize;
+        let n_hi = (t0 + 150.0 + delay) as usize;
+        let y: Vec<f64> = raw[n_lo..n_hi].iter().map(|&v| f64::from(v)).collect();
+        let basis = |t: f64| -> Vec<(f64, f64)> {
+            (0..y.len())
+                .map(|m| model.uv((n_lo + m) as f64 - t))
+                .collect()
+        };
+        // One path: `(−rss + yy, start)` maximised.
+        let mut best_one = (f64::NEG_INFINITY, 0.0);
+        for k in 0..=200 {
+            let t = t0 - 4.0 + 0.07 * k as f64;
+            let b = basis(t);
+            let (mut g, mut r) = ([0.0f64; 3], [0.0f64; 2]);
+            for (&(u, v), &ym) in b.iter().zip(&y) {
+                g[0] += u * u;
+                g[1] += u * v;
+                g[2] += v * v;
+                r[0] += u * ym;
+                r[1] += v * ym;
+            }
+            let det = g[0] * g[2] - g[1] * g[1];
+            let e = (g[2] * r[0] * r[0] - 2.0 * g[1] * r[0] * r[1] + g[0] * r[1] * r[1]) / det;
+            if e > best_one.0 {
+                best_one = (e, t);
+            }
+        }
+        // Two paths: explained energy, free and real-coefficient.
+        let (mut best_free, mut best_real) = ((f64::NEG_INFINITY, 0.0), (f64::NEG_INFINITY, 0.0));
+        let starts: Vec<f64> = (0..=50).map(|k| t0 - 5.0 + 0.2 * k as f64).collect();
+        let tables: Vec<Vec<(f64, f64)>> = (0..=130)
+            .map(|k| basis(t0 - 5.0 + 0.2 * k as f64))
+            .collect();
+        for (i1, &t1) in starts.iter().enumerate() {
+            for i2 in i1 + 10..(i1 + 80).min(tables.len()) {
+                let (b1, b2) = (&tables[i1], &tables[i2]);
+                let mut g = [[0.0f64; 4]; 4];
+                let mut r = [0.0f64; 4];
+                for ((&(u1, v1), &(u2, v2)), &ym) in b1.iter().zip(b2).zip(&y) {
+                    let b = [u1, v1, u2, v2];
+                    for i in 0..4 {
+                        r[i] += b[i] * ym;
+                        for j in 0..4 {
+                            g[i][j] += b[i] * b[j];
+                        }
+                    }
+                }
+                let mut gg =
+                    [[0.0f64; crate::ranging::fit::MAX_BASIS]; crate::ranging::fit::MAX_BASIS];
+                let mut rr = [0.0f64; crate::ranging::fit::MAX_BASIS];
+                for i in 0..4 {
+                    rr[i] = r[i];
+                    gg[i][..4].copy_from_slice(&g[i]);
+                }
+                if let Some(x) = crate::ranging::fit::solve_normal(&gg, &rr, 4) {
+                    let e: f64 = (0..4).map(|i| x[i] * r[i]).sum();
+                    if e > best_free.0 {
+                        best_free = (e, t1);
+                    }
+                }
+                for k in 0..=50 {
+                    let c = -1.0 + 0.04 * k as f64;
+                    let h00 = g[0][0] + 2.0 * c * g[0][2] + c * c * g[2][2];
+                    let h01 = g[0][1] + c * (g[0][3] + g[2][1]) + c * c * g[2][3];
+                    let h11 = g[1][1] + 2.0 * c * g[1][3] + c * c * g[3][3];
+                    let (p0, p1) = (r[0] + c * r[2], r[1] + c * r[3]);
+                    let det = h00 * h11 - h01 * h01;
+                    let e = (h11 * p0 * p0 - 2.0 * h01 * p0 * p1 + h00 * p1 * p1) / det;
+                    if det > 0.0 && e > best_real.0 {
+                        best_real = (e, t1);
+                    }
+                }
+            }
+        }
+        one.push(to_cm(best_one.1));
+        free.push(to_cm(best_free.1));
+        real.push(to_cm(best_real.1));
+        drops.push((best_free.0 - best_one.0) / s2);
+    }
+    let n = one.len() as f64;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / n;
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+    let report = format!(
+        "CRB {crb_cm:.2} cm; one path mean {:.2} min {:.2}; free mean {:.2} rms {:.2}; real mean {:.2} rms {:.2}; drops {drops:.0?}",
+        mean(&one),
+        one.iter().cloned().fold(f64::INFINITY, f64::min),
+        mean(&free),
+        rms(&free),
+        mean(&real),
+        rms(&real)
+    );
+    println!("{report}");
+    // Measured (20 seeds, `-- --nocapture`): one path mean +6.72, min
+    // +2.85 cm; free mean −0.79, rms 5.28 cm; real mean −0.41, rms 4.72 cm
+    // (1.00× the CRB of 4.72 cm); drops 34–83 σ², 7 of 20 below 48.
+    assert!(one.iter().all(|&e| e > 2.0) && mean(&one) > 5.0, "{report}");
+    assert!(mean(&free).abs() < 3.0, "{report}");
+    assert!(
+        rms(&real) < 1.15 * crb_cm && rms(&real) < rms(&free),
+        "{report}"
+    );
+    let below = drops
+        .iter()
+        .filter(|&&d| d < super::rules::LR_MARGIN)
+        .count();
+    assert!(below > 0 && below < drops.len(), "{report}");
+}
