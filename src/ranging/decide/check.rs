@@ -161,20 +161,10 @@ impl Decider {
 
     /// Whether an accepted single path left more than noise (its residual
     /// above the 1e-4 χ² quantile, which a true lone pulse reaches once in
-    /// 10 000 fits): the cue to try the two-path model against it where
-    /// the earlier-onset search verifies an onset. Not for clipped fits,
-    /// whose mismatch is the saturation.
+    /// 10 000 fits): the cue to try the two-path model against it. Not for
+    /// clipped fits, whose mismatch is the saturation.
     pub(super) fn overlap_suspected(&self, acc: &Accepted, sigma2: f64) -> bool {
         self.p.two_path && !acc.clipped && acc.fit.rss > sigma2 * chi2_upper(acc.fit.dof)
-    }
-
-    /// Whether a candidate's accepted single path may hide an overlapping
-    /// echo (`echo_could_beat_one`: its residual leaves room for a
-    /// two-path fit to beat it by the likelihood-ratio margin): the cue to
-    /// try the two-path model against it. Not for clipped fits, whose
-    /// mismatch is the saturation.
-    pub(super) fn echo_may_hide(&self, acc: &Accepted, sigma2: f64) -> bool {
-        self.p.two_path && !acc.clipped && echo_could_beat_one(acc.fit.rss, acc.fit.dof, sigma2)
     }
 
     /// Masks samples of `[a, b)` inside the fitted paths whose residual

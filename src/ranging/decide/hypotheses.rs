@@ -51,7 +51,7 @@ impl Decider {
             // adding to it where they overlap) pass as one stronger path a
             // few samples late, within the shape tolerance: when the single
             // path leaves more than noise, the two-path model decides.
-            if self.echo_may_hide(&acc, sigma2) {
+            if self.overlap_suspected(&acc, sigma2) {
                 let (lo, hi) = sp.onset_search(cq);
                 if let Some(two) = self.two_path_from_onsets(
                     base,
@@ -446,18 +446,7 @@ impl Decider {
             // Only if the two paths explain the samples down to the noise:
             // a misfit neither model explains (a burst a sample longer
             // than the pulse, a distorted pulse) keeps the single path.
-            // The samples from the single path's start to the two-path
-            // direct start: only noise (`guard_quiet`, no allowance)?
-            let (mut e, mut n) = (0.0, 0.0);
-            let from = rel.ceil().max(0.0) as usize;
-            let to = (tau.ceil().max(0.0) as usize).min(b - a);
-            for m in from..to {
-                let (y, w) = (self.s.y[a + m], self.s.w[a + m]);
-                e += w * y * y;
-                n += w;
-            }
-            let quiet = to > from && guard_quiet(e, n, sigma2, 0.0);
-            if !two_paths_beat_one(fit.rss, fit.dof, one.rss, tau, rel, sigma2, quiet) {
+            if !two_paths_beat_one(fit.rss, fit.dof, one.rss, tau, rel, sigma2) {
                 return Err(self.miss(Rule::TwoPathNotBetter));
             }
         }

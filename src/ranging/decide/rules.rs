@@ -226,38 +226,6 @@ pub(super) fn chi2_upper(n: f64) -> f64 {
     n * (1.0 - h + SHAPE_Z * h.sqrt()).powi(3)
 }
 
-/// Lower `SHAPE_Z` quantile of a χ² with `n` degrees of freedom
-/// (Wilson–Hilferty, as [`chi2_upper`]): a residual of `n` noise samples
-/// falls below `σ²·chi2_lower(n)` with probability 1e-4.
-pub(super) fn chi2_lower(n: f64) -> f64 {
-    let n = n.max(1.0);
-    let h = 2.0 / (9.0 * n);
-    n * (1.0 - h - SHAPE_Z * h.sqrt()).max(0.0).powi(3)
-}
-
-/// Degrees of freedom the two-path hypothesis adds to a single path: the
-/// echo's delay and complex amplitude, and the direct start it moves (the
-/// count `LR_MARGIN` is derived for).
-pub(super) const ECHO_EXTRA_DOF: f64 = 4.0;
-
-/// Rule "an echo could hide in the single path": an accepted single path
-/// of residual `rss` over `dof` degrees of freedom is tried against the
-/// two-path hypothesis unless no two-path fit could beat it by
-/// `LR_MARGIN` σ² (`two_paths_beat_one`): the two-path fit leaves at least
-/// the noise of its `dof − ECHO_EXTRA_DOF` degrees of freedom, which is
-/// below `σ²·chi2_lower` with probability 1e-4. The likelihood-ratio test
-/// decides; this only skips the fits that cannot switch.
-///
-/// An inverted surface echo a few samples behind a slowly rising pulse (a
-/// resonator, Q ≥ 6) hides inside a single path: the pair's sum rises like
-/// one path a couple of samples late with another carrier phase, and the
-/// misfit (the few early samples where the direct path is alone, at a
-/// fraction of its amplitude) stays inside the noise's 1e-4 upper quantile,
-/// the goodness-of-fit cue used before (docs/ranging.md, "Session 8").
-pub(super) fn echo_could_beat_one(rss: f64, dof: f64, sigma2: f64) -> bool {
-    rss > sigma2 * (chi2_lower(dof - ECHO_EXTRA_DOF) + LR_MARGIN)
-}
-
 /// Rule "explained down to the noise": the residual `rss` of a fit with
 /// `dof` degrees of freedom is within the noise's χ²(dof) 1e-4 quantile
 /// (σ²·`chi2_upper`) plus `allowance` (the shape tolerance × the fitted
@@ -368,12 +336,7 @@ pub(super) fn onset_strong(amp: f64, sigma2: f64) -> bool {
 /// path's `one_rss` by `LR_MARGIN` σ², explains the samples down to the
 /// noise's 1e-4 quantile (a misfit neither model explains keeps the single
 /// path), and puts the direct start `tau` at most
-/// `TWO_PATH_MAX_LATER_EMPIRICAL` after the single path's `single_tau`
-/// unless the samples between the two starts hold only noise
-/// (`quiet_between`, [`guard_quiet`] on them): a single path can start
-/// early by up to one echo delay when its slow rise (a resonator, Q ≥ 10)
-/// leaves those samples near zero and a cancelling echo behind makes its
-/// shape fit (docs/ranging.md, "Session 8": overhead, 40–65 cm early).
+/// `TWO_PATH_MAX_LATER_EMPIRICAL` after the single path's `single_tau`.
 pub(super) fn two_paths_beat_one(
     two_rss: f64,
     two_dof: f64,
@@ -381,11 +344,10 @@ pub(super) fn two_paths_beat_one(
     tau: f64,
     single_tau: f64,
     sigma2: f64,
-    quiet_between: bool,
 ) -> bool {
     two_rss < one_rss - LR_MARGIN * sigma2
         && two_rss <= sigma2 * chi2_upper(two_dof)
-        && (tau <= single_tau + TWO_PATH_MAX_LATER_EMPIRICAL || quiet_between)
+        && tau <= single_tau + TWO_PATH_MAX_LATER_EMPIRICAL
 }
 
 /// Rule "not a late echo of the previous ping": the earliest arrival of a
