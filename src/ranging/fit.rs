@@ -1456,14 +1456,16 @@ pub(crate) fn refine(
     // Tapered, resonant or chirped: grid, then inside the grid's bracket
     // Brent's minimisation where the residual is smooth (parabolic steps
     // through the three best points, golden-section steps where a parabola
-    // would not shrink the bracket fast enough; to `REFINE_TOL_SAMPLES`),
-    // the golden-section search elsewhere.
-    const GRID: usize = 9;
+    // would not shrink the bracket fast enough), the golden-section search
+    // elsewhere; both stop once the bracket is narrower than
+    // [`search_width`], a fraction of the fit's own delay CRB.
     let step = (hi - lo) / (GRID - 1) as f64;
     let mut bi = 0;
     let mut bf = LsFit::FAILED;
+    let mut grid_rss = [f64::INFINITY; GRID];
     for i in 0..GRID {
         let f = eval(lo + step * i as f64);
+        grid_rss[i] = f.rss;
         if f.rss < bf.rss {
             bf = f;
             bi = i;
@@ -1471,10 +1473,11 @@ pub(crate) fn refine(
     }
     let a = (lo + step * (bi as f64 - 1.0)).max(lo);
     let b = (lo + step * (bi as f64 + 1.0)).min(hi);
+    let width = search_width(&grid_rss, bi, step, &bf);
     let (t, f) = if model.smooth {
-        brent(&eval, a, b, lo + step * bi as f64, bf)
+        brent(&eval, a, b, lo + step * bi as f64, bf, width)
     } else {
-        golden(&eval, a, b)
+        golden(&eval, a, b, width)
     };
     if f.rss <= bf.rss {
         (t, f)
@@ -1483,10 +1486,18 @@ pub(crate) fn refine(
     }
 }
 
-/// Golden-section search of `eval(t).rss` on `[a, b]`, 24 steps (the
-/// bracket shrinks to 0.618^24 ≈ 1e-5 of its width): robust where the
-/// residual has kinks (see [`PulseModel::smooth`]).
-fn golden(eval: &impl Fn(f64) -> LsFit, a: f64, b: f64) -> (f64, LsFit) {
+/// Points of the trial-delay grid that brackets the minimum before the
+/// one-dimensional search (9 over the ± 1 sample of a smooth refinement:
+/// a quarter-sample spacing).
+const GRID: usize = 9;
+
+/// Golden-section search of `eval(t).rss` on `[a, b]` until the bracket is
+/// at most `width` wide, and at most 24 steps (the bracket shrinks to
+/// 0.618^24 ≈ 1e-5 of its width): robust where the residual has kinks (see
+/// [`PulseModel::smooth`]). The point returned and the minimum (of a
+/// residual unimodal on `[a, b]`) both lie in the last bracket, so they are
+/// at most `width` apart.
+fn golden(eval: &impl Fn(f64) -> LsFit, a: f64, b: f64, width: f64) -> (f64, LsFit) {
     let (mut a, mut b) = (a, b);
     let gr = 0.5 * (5f64.sqrt() - 1.0);
     let mut c = b - gr * (b - a);
@@ -1494,6 +1505,9 @@ fn golden(eval: &impl Fn(f64) -> LsFit, a: f64, b: f64) -> (f64, LsFit) {
     let mut fc = eval(c);
     let mut fd = eval(d);
     for _ in 0..24 {
+        if b - a <= width {
+            break;
+        }
         if fc.rss < fd.rss {
             b = d;
             d = c;
@@ -1514,28 +1528,83 @@ fn golden(eval: &impl Fn(f64) -> LsFit, a: f64, b: f64) -> (f64, LsFit) {
         (d, fd)
     }
 }
-/// Absolute tolerance of the smooth delay search, samples: 1e-6 of a
-/// sample is 0.04 µm of range at 40 kHz, far below any noise the fit sees
-/// (the CRB at 30 dB is ≈ 0.1 mm), so the search stops long before the
-/// residual's rounding (≈ 1e-16 relative) could move it.
-const REFINE_TOL_SAMPLES: f64 = 1e-6;
+/// Narrowest final bracket of a delay search, samples: 4e-6 of a sample is
+/// 0.15 µm of range at 40 kHz, far below any noise the fit sees, so the
+/// search stops long before the residual's rounding (≈ 1e-16 relative)
+/// could move it (the golden section's 24 steps from a half-sample bracket
+/// end at 5e-6; Brent's tolerance per point is a quarter of it, 1e-6).
+/// Used when the fit's own CRB cannot be estimated ([`search_width`]).
+const REFINE_MIN_WIDTH_SAMPLES: f64 = 4e-6;
+
+/// Widest final bracket of a delay search, samples. The two-path
+/// refinement moves its bracket while the start found sits within
+/// `BRACKET_EDGE_SAMPLES` (1e-3, `decide::rules`) of an edge: a golden
+/// section whose minimum is at an edge ends 0.38 × its last width inside
+/// it, Brent's search within half of it, so a width of at most 1e-3 keeps
+/// that test's meaning (asserted next to it).
+pub(crate) const REFINE_MAX_WIDTH_SAMPLES: f64 = 1e-3;
+
+/// The final bracket width as a fraction of the fit's delay standard
+/// deviation. The point returned and the true minimum of the residual lie
+/// in the last bracket (of width `w`): the search adds at most `w` to the
+/// delay's error, at most `w²` to its mean square. Kept below 1 % of the
+/// CRB's variance σ_τ² that is `w ≤ 0.1 σ_τ`; the estimate of σ_τ from
+/// the grid ([`search_width`]: a quarter-sample chord for the curvature,
+/// the fit's residual per degree of freedom for the noise) is taken to be
+/// good to a factor 2, hence 0.05.
+const WIDTH_PER_DELAY_SD: f64 = 0.05;
+
+/// The final bracket width of a refinement's search, samples, from its
+/// own grid of trial delays (`rss` at spacing `step`, least at `best`):
+/// `WIDTH_PER_DELAY_SD` × the delay's standard deviation, clamped to
+/// [`REFINE_MIN_WIDTH_SAMPLES`, `REFINE_MAX_WIDTH_SAMPLES`].
+///
+/// The CRB of the delay: with white noise of variance σ² the residual is
+/// `−2σ²` × the log-likelihood (amplitudes, phases and nuisance profiled
+/// out), so the Fisher information of the delay is `rss''/(2σ²)` and
+/// `σ_τ² = 2σ²/rss''` (the curvature of the profiled residual at its
+/// minimum). `rss''` is the second difference of the grid around its best
+/// point (its inner neighbours when that is an end), σ² the best fit's
+/// `rss/dof`. Where either is not a positive finite number (a failed fit, a
+/// flat or concave residual) the narrowest width is used.
+fn search_width(rss: &[f64; GRID], best: usize, step: f64, fit: &LsFit) -> f64 {
+    let i = best.clamp(1, GRID - 2);
+    let curvature = (rss[i - 1] - 2.0 * rss[i] + rss[i + 1]) / (step * step);
+    let noise_var = fit.rss / fit.dof;
+    let var_tau = 2.0 * noise_var / curvature;
+    if !(var_tau.is_finite() && var_tau > 0.0 && curvature > 0.0 && fit.dof > 0.0) {
+        return REFINE_MIN_WIDTH_SAMPLES;
+    }
+    (WIDTH_PER_DELAY_SD * var_tau.sqrt()).clamp(REFINE_MIN_WIDTH_SAMPLES, REFINE_MAX_WIDTH_SAMPLES)
+}
+
 /// Most evaluations of one Brent search (it needs ≈ 8–12 on a smooth
-/// residual; golden-section steps alone reach the tolerance from a
-/// half-sample bracket in 27).
+/// residual to the narrowest width; golden-section steps alone reach it
+/// from a half-sample bracket in 27).
 const REFINE_MAX_STEPS: usize = 40;
 
 /// Brent's minimisation of `eval(t).rss` on `[a, b]` from the point `x0`
 /// (residual `f0`): parabolic steps through the three best points, golden
 /// sections where a parabola would leave the bracket or shrink it too
-/// slowly (Brent 1973, ch. 5). Returns the best point and its fit.
-fn brent(eval: &impl Fn(f64) -> LsFit, a: f64, b: f64, x0: f64, f0: LsFit) -> (f64, LsFit) {
+/// slowly (Brent 1973, ch. 5), until the bracket is at most `width` wide
+/// (the tolerance per point is `width/4`: Brent stops when
+/// `|x − (a+b)/2| ≤ 2·tol − (b−a)/2`, so `b − a ≤ 4·tol`). Returns the best
+/// point and its fit.
+fn brent(
+    eval: &impl Fn(f64) -> LsFit,
+    a: f64,
+    b: f64,
+    x0: f64,
+    f0: LsFit,
+    width: f64,
+) -> (f64, LsFit) {
     const CGOLD: f64 = 0.381_966_011_250_105_1; // (3 − √5)/2
     let (mut a, mut b) = (a.min(b), a.max(b));
     let (mut x, mut w, mut v) = (x0, x0, x0);
     let (mut fx, mut fw, mut fv) = (f0.rss, f0.rss, f0.rss);
     let mut best = f0;
     let (mut d, mut e) = (0.0f64, 0.0f64);
-    let tol1 = REFINE_TOL_SAMPLES;
+    let tol1 = 0.25 * width;
     let tol2 = 2.0 * tol1;
     for _ in 0..REFINE_MAX_STEPS {
         let xm = 0.5 * (a + b);
@@ -2070,6 +2139,103 @@ mod tests {
         );
     }
 
+    /// The delay's CRB (samples) of one path `amp·value_at` in white noise
+    /// of s.d. `sigma` on samples `0..len`, amplitude and phase unknown:
+    /// `σ²/(d·d − d·P d)`, `d = ∂μ/∂τ` by central difference, `P` the
+    /// projection on the path's (sin, cos) pair (the nuisance left out: a
+    /// slightly smaller bound, so a stricter test).
+    fn delay_crb_samples(
+        wf: &Waveform,
+        fs: f64,
+        tau: f64,
+        amp: f64,
+        sigma: f64,
+        len: usize,
+    ) -> f64 {
+        let mu = |t: f64, phi: f64, n: usize| amp * wf.value_at((n as f64 - t) / fs, phi);
+        let h = 1e-4;
+        let (mut uu, mut uv, mut vv, mut du, mut dv, mut dd) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for n in 0..len {
+            let (u, v) = (mu(tau, 0.0, n), mu(tau, 0.5 * PI, n));
+            let d = (mu(tau + h, 0.3, n) - mu(tau - h, 0.3, n)) / (2.0 * h);
+            (uu, uv, vv) = (uu + u * u, uv + u * v, vv + v * v);
+            (du, dv, dd) = (du + d * u, dv + d * v, dd + d * d);
+        }
+        let det = uu * vv - uv * uv;
+        let projected = (vv * du * du - 2.0 * uv * du * dv + uu * dv * dv) / det;
+        sigma / (dd - projected).sqrt()
+    }
+
+    #[test]
+    fn refinement_stops_within_a_twentieth_of_the_crb() {
+        use crate::rng::Rng;
+        let mut rng = Rng::new(11);
+        let fs = 40_000.0;
+        let sigma = 0.02;
+        let mut worst = 0.0f64;
+        for wf in [
+            Waveform::default().with_ramps(100e-6),
+            Waveform::default().with_envelope(Envelope::Resonator { q: 4.0 }),
+            Waveform::default().with_envelope(Envelope::Resonator { q: 12.0 }),
+        ] {
+            let model = PulseModel::new(wf, fs);
+            assert!(!model.rect);
+            for trial in 0..300 {
+                let tau = 20.0 + rng.uniform();
+                let phi = 6.0 * rng.uniform();
+                // 6 to 40 dB per sample over the pulse.
+                let amp = [0.05, 0.2, 1.0, 3.0][trial % 4];
+                let len = 40 + wf.support_s().mul_add(fs, 0.0).ceil() as usize;
+                let y: Vec<f64> = (0..len)
+                    .map(|n| amp * wf.value_at((n as f64 - tau) / fs, phi) + sigma * rng.gaussian())
+                    .collect();
+                let w = vec![1.0; y.len()];
+                let (mut sn, mut cn) = (vec![], vec![]);
+                region_for(&model, &y, 0, &mut sn, &mut cn);
+                let reg = Region::new(&y, &w, 0.0, &sn, &cn);
+                let eval = |t: f64| lsq(&model, &reg, &[t], true);
+                let (lo, hi) = (tau.floor() - 1.0, tau.floor() + 2.0);
+                let (tb, fb) = refine(&model, &reg, [0.0; 2], 1, 0, lo, hi);
+                // The same grid, then the search to the narrowest width.
+                let step = (hi - lo) / (GRID - 1) as f64;
+                let grid: Vec<LsFit> = (0..GRID).map(|i| eval(lo + step * i as f64)).collect();
+                let bi = (0..GRID).fold(0, |b, i| if grid[i].rss < grid[b].rss { i } else { b });
+                let (a, b) = (
+                    (lo + step * (bi as f64 - 1.0)).max(lo),
+                    (lo + step * (bi as f64 + 1.0)).min(hi),
+                );
+                let x0 = lo + step * bi as f64;
+                let (tg, fg) = if model.smooth {
+                    brent(&eval, a, b, x0, grid[bi], REFINE_MIN_WIDTH_SAMPLES)
+                } else {
+                    golden(&eval, a, b, REFINE_MIN_WIDTH_SAMPLES)
+                };
+                let (tg, fg) = if fg.rss <= grid[bi].rss {
+                    (tg, fg)
+                } else {
+                    (x0, grid[bi])
+                };
+                let crb = delay_crb_samples(&wf, fs, tau, amp, sigma, len);
+                let off = (tb - tg).abs() / crb;
+                worst = worst.max(off);
+                // `WIDTH_PER_DELAY_SD` of the estimated σ_τ, good to a factor 2.
+                assert!(
+                    off <= 2.0 * WIDTH_PER_DELAY_SD,
+                    "{:?} trial {trial}: {tb} vs {tg}, CRB {crb}",
+                    wf.envelope
+                );
+                assert!((tb - tg).abs() <= step, "{:?} trial {trial}", wf.envelope);
+                // Its residual exceeds the least by a negligible share of σ².
+                assert!(
+                    fb.rss - fg.rss <= 0.01 * sigma * sigma,
+                    "{:?} trial {trial}",
+                    wf.envelope
+                );
+            }
+        }
+        eprintln!("largest |refined − converged| / CRB: {worst:.4}");
+    }
+
     #[test]
     fn brent_and_golden_find_the_same_smooth_minimum() {
         use crate::rng::Rng;
@@ -2092,15 +2258,17 @@ mod tests {
             let reg = Region::new(&y, &w, 0.0, &sn, &cn);
             let eval = |t: f64| lsq(&model, &reg, &[t], true);
             let (lo, hi) = (tau.floor() - 1.0, tau.floor() + 2.0);
-            let (tb, fb) = refine(&model, &reg, [0.0; 2], 1, 0, lo, hi);
-            // The golden section on the bracket `refine` searched.
-            let step = (hi - lo) / 8.0;
-            let bi = ((tb - lo) / step).round();
+            // Both searches to the narrowest width on the grid's bracket.
+            let step = (hi - lo) / (GRID - 1) as f64;
+            let grid: Vec<LsFit> = (0..GRID).map(|i| eval(lo + step * i as f64)).collect();
+            let bi = (0..GRID).fold(0, |b, i| if grid[i].rss < grid[b].rss { i } else { b });
             let (a, b) = (
-                (lo + step * (bi - 1.0)).max(lo),
-                (lo + step * (bi + 1.0)).min(hi),
+                (lo + step * (bi as f64 - 1.0)).max(lo),
+                (lo + step * (bi as f64 + 1.0)).min(hi),
             );
-            let (tg, fg) = golden(&eval, a, b);
+            let x0 = lo + step * bi as f64;
+            let (tb, fb) = brent(&eval, a, b, x0, grid[bi], REFINE_MIN_WIDTH_SAMPLES);
+            let (tg, fg) = golden(&eval, a, b, REFINE_MIN_WIDTH_SAMPLES);
             assert!(fb.rss <= fg.rss * (1.0 + 1e-12), "trial {trial}");
             assert!((tb - tg).abs() < 2e-5, "trial {trial}: {tb} vs {tg}");
         }

@@ -111,9 +111,12 @@ pub(super) const DIRECT_SHARE_EMPIRICAL: f64 = 0.2;
 pub(super) const GRID_TIE: f64 = 9.0;
 
 /// A refined start this close to its bracket's edge, samples, sits on it
-/// (the delay search converges to 1e-6 of a sample, `fit::refine`): the
-/// optimum lies beyond, and the bracket moves.
+/// (a two-path delay search ends in a bracket at most
+/// `fit::REFINE_MAX_WIDTH_SAMPLES` wide, the point it returns at most 0.38
+/// of that from an edge the minimum is on, `fit::refine`): the optimum
+/// lies beyond, and the bracket moves.
 pub(super) const BRACKET_EDGE_SAMPLES: f64 = 1e-3;
+const _: () = assert!(0.382 * crate::ranging::fit::REFINE_MAX_WIDTH_SAMPLES < BRACKET_EDGE_SAMPLES);
 
 /// Least drop in residual, in units of σ², for which a two-path fit
 /// replaces an accepted single path whose residual is above the noise:
