@@ -1473,7 +1473,16 @@ pub(crate) fn refine(
     }
     let a = (lo + step * (bi as f64 - 1.0)).max(lo);
     let b = (lo + step * (bi as f64 + 1.0)).min(hi);
-    let width = search_width(&grid_rss, bi, step, &bf);
+    // Only the two-path refinement tests how close its start is to its
+    // bracket's edge (`REFINE_MAX_WIDTH_SAMPLES`); a one-path search may
+    // stop at any width up to the grid's spacing (it then still halves the
+    // grid's bracket).
+    let widest = if paths == 2 {
+        REFINE_MAX_WIDTH_SAMPLES
+    } else {
+        step
+    };
+    let width = search_width(&grid_rss, bi, step, &bf, widest);
     let (t, f) = if model.smooth {
         brent(&eval, a, b, lo + step * bi as f64, bf, width)
     } else {
@@ -1536,7 +1545,7 @@ fn golden(eval: &impl Fn(f64) -> LsFit, a: f64, b: f64, width: f64) -> (f64, LsF
 /// Used when the fit's own CRB cannot be estimated ([`search_width`]).
 const REFINE_MIN_WIDTH_SAMPLES: f64 = 4e-6;
 
-/// Widest final bracket of a delay search, samples. The two-path
+/// Widest final bracket of a two-path delay search, samples. The two-path
 /// refinement moves its bracket while the start found sits within
 /// `BRACKET_EDGE_SAMPLES` (1e-3, `decide::rules`) of an edge: a golden
 /// section whose minimum is at an edge ends 0.38 × its last width inside
@@ -1557,7 +1566,7 @@ const WIDTH_PER_DELAY_SD: f64 = 0.05;
 /// The final bracket width of a refinement's search, samples, from its
 /// own grid of trial delays (`rss` at spacing `step`, least at `best`):
 /// `WIDTH_PER_DELAY_SD` × the delay's standard deviation, clamped to
-/// [`REFINE_MIN_WIDTH_SAMPLES`, `REFINE_MAX_WIDTH_SAMPLES`].
+/// [`REFINE_MIN_WIDTH_SAMPLES`, `widest`].
 ///
 /// The CRB of the delay: with white noise of variance σ² the residual is
 /// `−2σ²` × the log-likelihood (amplitudes, phases and nuisance profiled
@@ -1567,7 +1576,7 @@ const WIDTH_PER_DELAY_SD: f64 = 0.05;
 /// point (its inner neighbours when that is an end), σ² the best fit's
 /// `rss/dof`. Where either is not a positive finite number (a failed fit, a
 /// flat or concave residual) the narrowest width is used.
-fn search_width(rss: &[f64; GRID], best: usize, step: f64, fit: &LsFit) -> f64 {
+fn search_width(rss: &[f64; GRID], best: usize, step: f64, fit: &LsFit, widest: f64) -> f64 {
     let i = best.clamp(1, GRID - 2);
     let curvature = (rss[i - 1] - 2.0 * rss[i] + rss[i + 1]) / (step * step);
     let noise_var = fit.rss / fit.dof;
@@ -1575,7 +1584,10 @@ fn search_width(rss: &[f64; GRID], best: usize, step: f64, fit: &LsFit) -> f64 {
     if !(var_tau.is_finite() && var_tau > 0.0 && curvature > 0.0 && fit.dof > 0.0) {
         return REFINE_MIN_WIDTH_SAMPLES;
     }
-    (WIDTH_PER_DELAY_SD * var_tau.sqrt()).clamp(REFINE_MIN_WIDTH_SAMPLES, REFINE_MAX_WIDTH_SAMPLES)
+    (WIDTH_PER_DELAY_SD * var_tau.sqrt()).clamp(
+        REFINE_MIN_WIDTH_SAMPLES,
+        widest.max(REFINE_MIN_WIDTH_SAMPLES),
+    )
 }
 
 /// Most evaluations of one Brent search (it needs ≈ 8–12 on a smooth
@@ -2218,9 +2230,12 @@ mod tests {
                 let crb = delay_crb_samples(&wf, fs, tau, amp, sigma, len);
                 let off = (tb - tg).abs() / crb;
                 worst = worst.max(off);
-                // `WIDTH_PER_DELAY_SD` of the estimated σ_τ, good to a factor 2.
+                // The bound is `WIDTH_PER_DELAY_SD` of the estimated σ_τ,
+                // good to a factor 2 (0.1 CRB); measured at most 0.016 CRB
+                // (the point returned is usually well inside the last
+                // bracket), asserted at 0.03.
                 assert!(
-                    off <= 2.0 * WIDTH_PER_DELAY_SD,
+                    off <= 0.03 && off <= 2.0 * WIDTH_PER_DELAY_SD,
                     "{:?} trial {trial}: {tb} vs {tg}, CRB {crb}",
                     wf.envelope
                 );
