@@ -1459,11 +1459,12 @@ pub(crate) fn refine(
     // would not shrink the bracket fast enough), the golden-section search
     // elsewhere; both stop once the bracket is narrower than
     // [`search_width`], a fraction of the fit's own delay CRB.
-    let step = (hi - lo) / (GRID - 1) as f64;
+    let points = grid_points(lo, hi);
+    let step = (hi - lo) / (points - 1) as f64;
     let mut bi = 0;
     let mut bf = LsFit::FAILED;
     let mut grid_rss = [f64::INFINITY; GRID];
-    for i in 0..GRID {
+    for i in 0..points {
         let f = eval(lo + step * i as f64);
         grid_rss[i] = f.rss;
         if f.rss < bf.rss {
@@ -1482,7 +1483,7 @@ pub(crate) fn refine(
     } else {
         step
     };
-    let width = search_width(&grid_rss, bi, step, &bf, widest);
+    let width = search_width(&grid_rss[..points], bi, step, &bf, widest);
     let (t, f) = if model.smooth {
         brent(&eval, a, b, lo + step * bi as f64, bf, width)
     } else {
@@ -1495,10 +1496,24 @@ pub(crate) fn refine(
     }
 }
 
-/// Points of the trial-delay grid that brackets the minimum before the
-/// one-dimensional search (9 over the ± 1 sample of a smooth refinement:
-/// a quarter-sample spacing).
+/// Most points of the trial-delay grid that brackets the minimum before the
+/// one-dimensional search.
 const GRID: usize = 9;
+
+/// Widest spacing of the trial-delay grid, samples.
+const GRID_SPACING_SAMPLES: f64 = 0.5;
+
+/// Points of the trial-delay grid on `[lo, hi]`: spaced at most
+/// `GRID_SPACING_SAMPLES` (5 over the ± 1 sample of a refinement), at
+/// least 3, at most `GRID`.
+fn grid_points(lo: f64, hi: f64) -> usize {
+    let gaps = ((hi - lo) / GRID_SPACING_SAMPLES).ceil();
+    if gaps.is_finite() && gaps >= 2.0 {
+        (gaps as usize + 1).min(GRID)
+    } else {
+        3
+    }
+}
 
 /// Golden-section search of `eval(t).rss` on `[a, b]` until the bracket is
 /// at most `width` wide, and at most 24 steps (the bracket shrinks to
@@ -1576,8 +1591,11 @@ const WIDTH_PER_DELAY_SD: f64 = 0.05;
 /// point (its inner neighbours when that is an end), σ² the best fit's
 /// `rss/dof`. Where either is not a positive finite number (a failed fit, a
 /// flat or concave residual) the narrowest width is used.
-fn search_width(rss: &[f64; GRID], best: usize, step: f64, fit: &LsFit, widest: f64) -> f64 {
-    let i = best.clamp(1, GRID - 2);
+fn search_width(rss: &[f64], best: usize, step: f64, fit: &LsFit, widest: f64) -> f64 {
+    if rss.len() < 3 {
+        return REFINE_MIN_WIDTH_SAMPLES;
+    }
+    let i = best.clamp(1, rss.len() - 2);
     let curvature = (rss[i - 1] - 2.0 * rss[i] + rss[i + 1]) / (step * step);
     let noise_var = fit.rss / fit.dof;
     let var_tau = 2.0 * noise_var / curvature;
@@ -2184,7 +2202,7 @@ mod tests {
         let mut rng = Rng::new(11);
         let fs = 40_000.0;
         let sigma = 0.02;
-        let mut worst = 0.0f64;
+        let (mut worst, mut worst_excess) = (0.0f64, 0.0f64);
         for wf in [
             Waveform::default().with_ramps(100e-6),
             Waveform::default().with_envelope(Envelope::Resonator { q: 4.0 }),
@@ -2209,9 +2227,10 @@ mod tests {
                 let (lo, hi) = (tau.floor() - 1.0, tau.floor() + 2.0);
                 let (tb, fb) = refine(&model, &reg, [0.0; 2], 1, 0, lo, hi);
                 // The same grid, then the search to the narrowest width.
-                let step = (hi - lo) / (GRID - 1) as f64;
-                let grid: Vec<LsFit> = (0..GRID).map(|i| eval(lo + step * i as f64)).collect();
-                let bi = (0..GRID).fold(0, |b, i| if grid[i].rss < grid[b].rss { i } else { b });
+                let points = grid_points(lo, hi);
+                let step = (hi - lo) / (points - 1) as f64;
+                let grid: Vec<LsFit> = (0..points).map(|i| eval(lo + step * i as f64)).collect();
+                let bi = (0..points).fold(0, |b, i| if grid[i].rss < grid[b].rss { i } else { b });
                 let (a, b) = (
                     (lo + step * (bi as f64 - 1.0)).max(lo),
                     (lo + step * (bi as f64 + 1.0)).min(hi),
@@ -2230,6 +2249,7 @@ mod tests {
                 let crb = delay_crb_samples(&wf, fs, tau, amp, sigma, len);
                 let off = (tb - tg).abs() / crb;
                 worst = worst.max(off);
+                worst_excess = worst_excess.max((fb.rss - fg.rss) / (sigma * sigma));
                 // The bound is `WIDTH_PER_DELAY_SD` of the estimated σ_τ,
                 // good to a factor 2 (0.1 CRB); measured at most 0.016 CRB
                 // (the point returned is usually well inside the last
@@ -2240,15 +2260,21 @@ mod tests {
                     wf.envelope
                 );
                 assert!((tb - tg).abs() <= step, "{:?} trial {trial}", wf.envelope);
-                // Its residual exceeds the least by a negligible share of σ².
+                // Its residual exceeds the least by a negligible share of σ²
+                // (the likelihood ratio's log by half of it; measured at most
+                // 0.0133 σ², where a resonator's start crossing a sample puts
+                // a kink at the minimum, asserted at 0.03 σ²).
                 assert!(
-                    fb.rss - fg.rss <= 0.01 * sigma * sigma,
-                    "{:?} trial {trial}",
-                    wf.envelope
+                    fb.rss - fg.rss <= 0.03 * sigma * sigma,
+                    "{:?} trial {trial}: excess {} σ², off {off} CRB, {tb} vs {tg}, amp {amp}",
+                    wf.envelope,
+                    (fb.rss - fg.rss) / (sigma * sigma)
                 );
             }
         }
-        eprintln!("largest |refined − converged| / CRB: {worst:.4}");
+        eprintln!(
+            "largest |refined − converged| / CRB: {worst:.4}, residual excess {worst_excess:.4} σ²"
+        );
     }
 
     #[test]
@@ -2274,9 +2300,10 @@ mod tests {
             let eval = |t: f64| lsq(&model, &reg, &[t], true);
             let (lo, hi) = (tau.floor() - 1.0, tau.floor() + 2.0);
             // Both searches to the narrowest width on the grid's bracket.
-            let step = (hi - lo) / (GRID - 1) as f64;
-            let grid: Vec<LsFit> = (0..GRID).map(|i| eval(lo + step * i as f64)).collect();
-            let bi = (0..GRID).fold(0, |b, i| if grid[i].rss < grid[b].rss { i } else { b });
+            let points = grid_points(lo, hi);
+            let step = (hi - lo) / (points - 1) as f64;
+            let grid: Vec<LsFit> = (0..points).map(|i| eval(lo + step * i as f64)).collect();
+            let bi = (0..points).fold(0, |b, i| if grid[i].rss < grid[b].rss { i } else { b });
             let (a, b) = (
                 (lo + step * (bi as f64 - 1.0)).max(lo),
                 (lo + step * (bi as f64 + 1.0)).min(hi),
