@@ -482,11 +482,20 @@ mod tests {
         assert_eq!(data.saturated(), 0);
         assert_eq!(censored_refine(&model, &data, &ls), None);
         // And the least-squares fit is the censored likelihood's maximum
-        // there: its score vanishes (to the delay search's tolerance).
+        // there: its score vanishes to the delay search's tolerance (a
+        // bracket of 0.05 of the delay's estimated s.d., `fit::refine`:
+        // at most 0.1 of the CRB; measured 0.0068 of it, asserted at 0.015).
         let ab = [ls.amp * ls.phase.cos(), ls.amp * ls.phase.sin()];
         let (score, info) = score_and_information(&model, &data, ls.tau, ab, &ls.nuisance);
         let step = solve_normal(&info, &score, PARAMS).unwrap();
-        assert!(step[0].abs() < 1e-4, "delay step {} samples", step[0]);
+        let mut e0 = score.map(|_| 0.0);
+        e0[0] = 1.0;
+        let crb_sd = solve_normal(&info, &e0, PARAMS).unwrap()[0].sqrt();
+        assert!(
+            step[0].abs() < 0.015 * crb_sd,
+            "delay step {} samples, CRB {crb_sd}",
+            step[0]
+        );
     }
 
     #[test]

@@ -1474,11 +1474,11 @@ pub(crate) fn refine(
     }
     let a = (lo + step * (bi as f64 - 1.0)).max(lo);
     let b = (lo + step * (bi as f64 + 1.0)).min(hi);
-    // Only the two-path refinement tests how close its start is to its
-    // bracket's edge (`REFINE_MAX_WIDTH_SAMPLES`); a one-path search may
-    // stop at any width up to the grid's spacing (it then still halves the
-    // grid's bracket).
-    let widest = if paths == 2 {
+    // Only the two-path refinement tests how close its direct start is to
+    // its bracket's edge (`REFINE_MAX_WIDTH_SAMPLES`); the other searches
+    // may stop at any width up to the grid's spacing (they then still halve
+    // the grid's bracket).
+    let widest = if paths == 2 && which == 0 {
         REFINE_MAX_WIDTH_SAMPLES
     } else {
         step
@@ -1560,8 +1560,8 @@ fn golden(eval: &impl Fn(f64) -> LsFit, a: f64, b: f64, width: f64) -> (f64, LsF
 /// Used when the fit's own CRB cannot be estimated ([`search_width`]).
 const REFINE_MIN_WIDTH_SAMPLES: f64 = 4e-6;
 
-/// Widest final bracket of a two-path delay search, samples. The two-path
-/// refinement moves its bracket while the start found sits within
+/// Widest final bracket of a two-path search of the direct start, samples.
+/// The two-path refinement moves its bracket while the start found sits within
 /// `BRACKET_EDGE_SAMPLES` (1e-3, `decide::rules`) of an edge: a golden
 /// section whose minimum is at an edge ends 0.38 × its last width inside
 /// it, Brent's search within half of it, so a width of at most 1e-3 keeps
