@@ -27,10 +27,11 @@
 //! for every trial delay of a region: its block of the normal equations is
 //! factored once per region ([`NuisanceGram`]) and each trial solves only its
 //! 2 or 4 path unknowns on the Schur complement; the two-path grid does the
-//! same per pair of starts ([`GridNuisance`]). The delay search is a 9-point
-//! grid, then Brent's method where the residual is smooth (raised-cosine
-//! edges) and a golden section where it has kinks (a resonator's linear
-//! rise, a rectangular chirp).
+//! same per pair of starts ([`GridNuisance`]). The delay search is a grid
+//! spaced at most half a sample, then Brent's method where the residual is
+//! smooth (raised-cosine edges) and a golden section where it has kinks (a
+//! resonator's linear rise, a rectangular chirp), stopped once its bracket
+//! is below a twentieth of the delay's own CRB ([`search_width`]).
 
 // Small dense linear algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
@@ -2251,11 +2252,11 @@ mod tests {
                 worst = worst.max(off);
                 worst_excess = worst_excess.max((fb.rss - fg.rss) / (sigma * sigma));
                 // The bound is `WIDTH_PER_DELAY_SD` of the estimated σ_τ,
-                // good to a factor 2 (0.1 CRB); measured at most 0.016 CRB
+                // good to a factor 2 (0.1 CRB); measured at most 0.017 CRB
                 // (the point returned is usually well inside the last
                 // bracket), asserted at 0.03.
                 assert!(
-                    off <= 0.03 && off <= 2.0 * WIDTH_PER_DELAY_SD,
+                    off <= 0.03,
                     "{:?} trial {trial}: {tb} vs {tg}, CRB {crb}",
                     wf.envelope
                 );
