@@ -28,7 +28,7 @@
 //! factored once per region ([`NuisanceGram`]) and each trial solves only its
 //! 2 or 4 path unknowns on the Schur complement; the two-path grid does the
 //! same per pair of starts ([`GridNuisance`]). The delay search is a grid
-//! spaced at most half a sample, then Brent's method where the residual is
+//! spaced at most a quarter sample, then Brent's method where the residual is
 //! smooth (raised-cosine edges) and a golden section where it has kinks (a
 //! resonator's linear rise, a rectangular chirp), stopped once its bracket
 //! is below a twentieth of the delay's own CRB ([`search_width`]).
@@ -1486,7 +1486,11 @@ pub(crate) fn refine(
     };
     let width = search_width(&grid_rss[..points], bi, step, &bf, widest);
     let (t, f) = if model.smooth {
-        brent(&eval, a, b, lo + step * bi as f64, bf, width)
+        // The grid's neighbours of its best point are the bracket's ends:
+        // with them Brent's first step is already the parabola's vertex.
+        let seed =
+            (bi > 0 && bi + 1 < points).then(|| [(a, grid_rss[bi - 1]), (b, grid_rss[bi + 1])]);
+        brent(&eval, a, b, lo + step * bi as f64, bf, seed, width)
     } else {
         golden(&eval, a, b, width)
     };
@@ -1501,12 +1505,18 @@ pub(crate) fn refine(
 /// one-dimensional search.
 const GRID: usize = 9;
 
-/// Widest spacing of the trial-delay grid, samples.
-const GRID_SPACING_SAMPLES: f64 = 0.5;
+/// Widest spacing of the trial-delay grid, samples: a quarter sample, as
+/// the 9-point grid over ± 1 sample always had. (A half-sample grid, 5
+/// points, was tried in session 8: it moved the open class's RMSE/CRB on
+/// the seed-2026 sweep by +1.05 %, beyond the accuracy rule's 1 %: the
+/// grid picks the basin the search then refines, so its spacing changes
+/// results by whole local minima, not by the search's tolerance.)
+const GRID_SPACING_SAMPLES: f64 = 0.25;
 
 /// Points of the trial-delay grid on `[lo, hi]`: spaced at most
-/// `GRID_SPACING_SAMPLES` (5 over the ± 1 sample of a refinement), at
-/// least 3, at most `GRID`.
+/// `GRID_SPACING_SAMPLES` (9 over the ± 1 sample of a refinement; fewer
+/// over the shorter bracket of a direct start held before its echo), at
+/// least 3, at most `GRID` (the ± 3-sample re-search: 0.75 sample).
 fn grid_points(lo: f64, hi: f64) -> usize {
     let gaps = ((hi - lo) / GRID_SPACING_SAMPLES).ceil();
     if gaps.is_finite() && gaps >= 2.0 {
@@ -1617,7 +1627,12 @@ const REFINE_MAX_STEPS: usize = 40;
 /// Brent's minimisation of `eval(t).rss` on `[a, b]` from the point `x0`
 /// (residual `f0`): parabolic steps through the three best points, golden
 /// sections where a parabola would leave the bracket or shrink it too
-/// slowly (Brent 1973, ch. 5), until the bracket is at most `width` wide
+/// slowly (Brent 1973, ch. 5), until the bracket is at most `width` wide.
+/// `seed`, when given, holds two points already evaluated (`(t, rss)`, no
+/// lower than `f0`, e.g. the bracket's ends from a grid): they start as
+/// Brent's second and third best points, and the last two steps are taken
+/// as their distance from `x0`, so the first step may be parabolic
+/// (without, `x0` stands for all three and the first steps are golden)
 /// (the tolerance per point is `width/4`: Brent stops when
 /// `|x − (a+b)/2| ≤ 2·tol − (b−a)/2`, so `b − a ≤ 4·tol`). Returns the best
 /// point and its fit.
@@ -1627,6 +1642,7 @@ fn brent(
     b: f64,
     x0: f64,
     f0: LsFit,
+    seed: Option<[(f64, f64); 2]>,
     width: f64,
 ) -> (f64, LsFit) {
     const CGOLD: f64 = 0.381_966_011_250_105_1; // (3 − √5)/2
@@ -1635,6 +1651,12 @@ fn brent(
     let (mut fx, mut fw, mut fv) = (f0.rss, f0.rss, f0.rss);
     let mut best = f0;
     let (mut d, mut e) = (0.0f64, 0.0f64);
+    if let Some([p, q]) = seed {
+        let (p, q) = if p.1 <= q.1 { (p, q) } else { (q, p) };
+        (w, fw) = p;
+        (v, fv) = q;
+        (d, e) = ((w - x).abs(), (v - x).abs());
+    }
     let tol1 = 0.25 * width;
     let tol2 = 2.0 * tol1;
     for _ in 0..REFINE_MAX_STEPS {
@@ -2238,7 +2260,7 @@ mod tests {
                 );
                 let x0 = lo + step * bi as f64;
                 let (tg, fg) = if model.smooth {
-                    brent(&eval, a, b, x0, grid[bi], REFINE_MIN_WIDTH_SAMPLES)
+                    brent(&eval, a, b, x0, grid[bi], None, REFINE_MIN_WIDTH_SAMPLES)
                 } else {
                     golden(&eval, a, b, REFINE_MIN_WIDTH_SAMPLES)
                 };
@@ -2252,7 +2274,7 @@ mod tests {
                 worst = worst.max(off);
                 worst_excess = worst_excess.max((fb.rss - fg.rss) / (sigma * sigma));
                 // The bound is `WIDTH_PER_DELAY_SD` of the estimated σ_τ,
-                // good to a factor 2 (0.1 CRB); measured at most 0.017 CRB
+                // good to a factor 2 (0.1 CRB); measured at most 0.016 CRB
                 // (the point returned is usually well inside the last
                 // bracket), asserted at 0.03.
                 assert!(
@@ -2263,10 +2285,10 @@ mod tests {
                 assert!((tb - tg).abs() <= step, "{:?} trial {trial}", wf.envelope);
                 // Its residual exceeds the least by a negligible share of σ²
                 // (the likelihood ratio's log by half of it; measured at most
-                // 0.0133 σ², where a resonator's start crossing a sample puts
-                // a kink at the minimum, asserted at 0.03 σ²).
+                // 0.0038 σ², where a resonator's start crossing a sample puts
+                // a kink at the minimum, asserted at 0.01 σ²).
                 assert!(
-                    fb.rss - fg.rss <= 0.03 * sigma * sigma,
+                    fb.rss - fg.rss <= 0.01 * sigma * sigma,
                     "{:?} trial {trial}: excess {} σ², off {off} CRB, {tb} vs {tg}, amp {amp}",
                     wf.envelope,
                     (fb.rss - fg.rss) / (sigma * sigma)
@@ -2310,7 +2332,7 @@ mod tests {
                 (lo + step * (bi as f64 + 1.0)).min(hi),
             );
             let x0 = lo + step * bi as f64;
-            let (tb, fb) = brent(&eval, a, b, x0, grid[bi], REFINE_MIN_WIDTH_SAMPLES);
+            let (tb, fb) = brent(&eval, a, b, x0, grid[bi], None, REFINE_MIN_WIDTH_SAMPLES);
             let (tg, fg) = golden(&eval, a, b, REFINE_MIN_WIDTH_SAMPLES);
             assert!(fb.rss <= fg.rss * (1.0 + 1e-12), "trial {trial}");
             assert!((tb - tg).abs() < 2e-5, "trial {trial}: {tb} vs {tg}");
