@@ -1627,15 +1627,16 @@ const REFINE_MAX_STEPS: usize = 40;
 /// Brent's minimisation of `eval(t).rss` on `[a, b]` from the point `x0`
 /// (residual `f0`): parabolic steps through the three best points, golden
 /// sections where a parabola would leave the bracket or shrink it too
-/// slowly (Brent 1973, ch. 5), until the bracket is at most `width` wide.
+/// slowly (Brent 1973, ch. 5), until the bracket is at most `width` wide
+/// (the tolerance per point is `width/4`: Brent stops when
+/// `|x − (a+b)/2| ≤ 2·tol − (b−a)/2`, so `b − a ≤ 4·tol`). Returns the best
+/// point and its fit.
+///
 /// `seed`, when given, holds two points already evaluated (`(t, rss)`, no
 /// lower than `f0`, e.g. the bracket's ends from a grid): they start as
 /// Brent's second and third best points, and the last two steps are taken
 /// as their distance from `x0`, so the first step may be parabolic
-/// (without, `x0` stands for all three and the first steps are golden)
-/// (the tolerance per point is `width/4`: Brent stops when
-/// `|x − (a+b)/2| ≤ 2·tol − (b−a)/2`, so `b − a ≤ 4·tol`). Returns the best
-/// point and its fit.
+/// (without, `x0` stands for all three and the first steps are golden).
 fn brent(
     eval: &impl Fn(f64) -> LsFit,
     a: f64,
@@ -2236,9 +2237,9 @@ mod tests {
             for trial in 0..300 {
                 let tau = 20.0 + rng.uniform();
                 let phi = 6.0 * rng.uniform();
-                // 6 to 40 dB per sample over the pulse.
+                // 5 to 40 dB per sample over the pulse (A²/2σ²).
                 let amp = [0.05, 0.2, 1.0, 3.0][trial % 4];
-                let len = 40 + wf.support_s().mul_add(fs, 0.0).ceil() as usize;
+                let len = 40 + (wf.support_s() * fs).ceil() as usize;
                 let y: Vec<f64> = (0..len)
                     .map(|n| amp * wf.value_at((n as f64 - tau) / fs, phi) + sigma * rng.gaussian())
                     .collect();
