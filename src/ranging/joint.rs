@@ -149,8 +149,19 @@ fn gated_fix(
     let joint_m = gate::lag_error_m(c, pulse_s, sum - n_live as f64);
     let mut bands = [(0.0, 0.0); CHANNELS];
     let mut floors = [0.0; CHANNELS];
-    let mut lags_at = [None; CHANNELS];
     let mut priors = [(0.0, 1.0); CHANNELS];
+    // A channel decided in `[lo_s, hi_s)` (inside its band): at its most
+    // probable lag given the fix, when the band's highest statistic reaches
+    // its floor. The fit need explain nothing more (ratio 0): the joint
+    // test has found the pulse.
+    let lags_per_s = fs / step;
+    let channel = |decider: &mut Decider, ch: usize, lo_s: f64, hi_s: f64, prior, floor| {
+        let (lag, top) = prior_lag(&views[ch], noise[ch], (lo_s, hi_s), prior, lags_per_s)?;
+        if top < floor {
+            return None;
+        }
+        decider.decide_gated(&views[ch], w, prev[ch], lo_s, hi_s, 0.0, lag)
+    };
     for ch in (0..CHANNELS).filter(|&ch| live[ch]) {
         let sigma_m = joint_m.hypot(g.offset_sigma_m[ch]);
         let h_m = gate::GATE_SIGMAS * sigma_m + 0.5 * lag_m;
@@ -165,24 +176,16 @@ fn gated_fix(
             .sum();
         let lags = (2.0 * h_m / lag_m).ceil() + 1.0;
         floors[ch] = gate::channel_floor(others / (n_live - 1) as f64, lags);
-        priors[ch] = (t * fs / step, sigma_m * fs / (c * step));
-        lags_at[ch] = prior_lag(&views[ch], noise[ch], bands[ch], priors[ch], fs / step);
-        rec.channels[ch] = lags_at[ch].and_then(|(lag, top)| {
-            (top >= floors[ch]).then(|| {
-                decider.decide_gated(&views[ch], w, prev[ch], bands[ch].0, bands[ch].1, 0.0, lag)
-            })?
-        });
+        priors[ch] = (t * lags_per_s, sigma_m / c * lags_per_s);
+        let (lo_s, hi_s) = bands[ch];
+        rec.channels[ch] = channel(decider, ch, lo_s, hi_s, priors[ch], floors[ch]);
     }
     consistency::enforce(rec, config, &mut |ch, lo_s, hi_s| {
         let (lo, hi) = (lo_s.max(bands[ch].0), hi_s.min(bands[ch].1));
         if !live[ch] || hi <= lo {
             return None;
         }
-        let (lag, top) = prior_lag(&views[ch], noise[ch], (lo, hi), priors[ch], fs / step)?;
-        if top < floors[ch] {
-            return None;
-        }
-        decider.decide_gated(&views[ch], w, prev[ch], lo, hi, 0.0, lag)
+        channel(decider, ch, lo, hi, priors[ch], floors[ch])
     });
     if rec.detected_count() < 2 {
         rec.channels = [None; CHANNELS];
