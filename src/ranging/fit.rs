@@ -2251,24 +2251,16 @@ mod tests {
                 let (lo, hi) = (tau.floor() - 1.0, tau.floor() + 2.0);
                 let (tb, fb) = refine(&model, &reg, [0.0; 2], 1, 0, lo, hi);
                 // The same grid, then the search to the narrowest width.
-                let points = grid_points(lo, hi);
-                let step = (hi - lo) / (points - 1) as f64;
-                let grid: Vec<LsFit> = (0..points).map(|i| eval(lo + step * i as f64)).collect();
-                let bi = (0..points).fold(0, |b, i| if grid[i].rss < grid[b].rss { i } else { b });
-                let (a, b) = (
-                    (lo + step * (bi as f64 - 1.0)).max(lo),
-                    (lo + step * (bi as f64 + 1.0)).min(hi),
-                );
-                let x0 = lo + step * bi as f64;
+                let (a, b, x0, best, step) = grid_bracket(&eval, lo, hi);
                 let (tg, fg) = if model.smooth {
-                    brent(&eval, a, b, x0, grid[bi], None, REFINE_MIN_WIDTH_SAMPLES)
+                    brent(&eval, a, b, x0, best, None, REFINE_MIN_WIDTH_SAMPLES)
                 } else {
                     golden(&eval, a, b, REFINE_MIN_WIDTH_SAMPLES)
                 };
-                let (tg, fg) = if fg.rss <= grid[bi].rss {
+                let (tg, fg) = if fg.rss <= best.rss {
                     (tg, fg)
                 } else {
-                    (x0, grid[bi])
+                    (x0, best)
                 };
                 let crb = delay_crb_samples(&wf, fs, tau, amp, sigma, len);
                 let off = (tb - tg).abs() / crb;
@@ -2301,6 +2293,20 @@ mod tests {
         );
     }
 
+    /// `refine`'s grid over `[lo, hi]` and the bracket around its best
+    /// point: `(a, b, best point, its fit, grid step)`.
+    fn grid_bracket(eval: &impl Fn(f64) -> LsFit, lo: f64, hi: f64) -> (f64, f64, f64, LsFit, f64) {
+        let points = grid_points(lo, hi);
+        let step = (hi - lo) / (points - 1) as f64;
+        let grid: Vec<LsFit> = (0..points).map(|i| eval(lo + step * i as f64)).collect();
+        let bi = (0..points).fold(0, |b, i| if grid[i].rss < grid[b].rss { i } else { b });
+        let (a, b) = (
+            (lo + step * (bi as f64 - 1.0)).max(lo),
+            (lo + step * (bi as f64 + 1.0)).min(hi),
+        );
+        (a, b, lo + step * bi as f64, grid[bi], step)
+    }
+
     #[test]
     fn brent_and_golden_find_the_same_smooth_minimum() {
         use crate::rng::Rng;
@@ -2324,16 +2330,8 @@ mod tests {
             let eval = |t: f64| lsq(&model, &reg, &[t], true);
             let (lo, hi) = (tau.floor() - 1.0, tau.floor() + 2.0);
             // Both searches to the narrowest width on the grid's bracket.
-            let points = grid_points(lo, hi);
-            let step = (hi - lo) / (points - 1) as f64;
-            let grid: Vec<LsFit> = (0..points).map(|i| eval(lo + step * i as f64)).collect();
-            let bi = (0..points).fold(0, |b, i| if grid[i].rss < grid[b].rss { i } else { b });
-            let (a, b) = (
-                (lo + step * (bi as f64 - 1.0)).max(lo),
-                (lo + step * (bi as f64 + 1.0)).min(hi),
-            );
-            let x0 = lo + step * bi as f64;
-            let (tb, fb) = brent(&eval, a, b, x0, grid[bi], None, REFINE_MIN_WIDTH_SAMPLES);
+            let (a, b, x0, best, _) = grid_bracket(&eval, lo, hi);
+            let (tb, fb) = brent(&eval, a, b, x0, best, None, REFINE_MIN_WIDTH_SAMPLES);
             let (tg, fg) = golden(&eval, a, b, REFINE_MIN_WIDTH_SAMPLES);
             assert!(fb.rss <= fg.rss * (1.0 + 1e-12), "trial {trial}");
             assert!((tb - tg).abs() < 2e-5, "trial {trial}: {tb} vs {tg}");
