@@ -66,7 +66,7 @@ fn header() {
 
 fn row(name: &str, s: &ClassSummary) {
     let ratio = if s.rmse_over_crb.is_finite() {
-        format!("{:.2}", s.rmse_over_crb)
+        format!("{:.4}", s.rmse_over_crb)
     } else {
         "-".into()
     };
