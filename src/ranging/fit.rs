@@ -1734,6 +1734,14 @@ fn brent(
 mod tests {
     use super::*;
 
+    /// Unit weights and the model's tables over `y` (from sample 0): the
+    /// parts of a test's `Region`.
+    fn unit_region(model: &PulseModel, y: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (mut sn, mut cn) = (vec![], vec![]);
+        region_for(model, y, 0, &mut sn, &mut cn);
+        (vec![1.0; y.len()], sn, cn)
+    }
+
     fn region_for(model: &PulseModel, y: &[f64], n0: i64, sn: &mut Vec<f64>, cn: &mut Vec<f64>) {
         sn.clear();
         cn.clear();
@@ -1753,9 +1761,7 @@ mod tests {
             let y: Vec<f64> = (0..70)
                 .map(|n| 0.7 * wf.value_at((n as f64 - tau) / 40_000.0, phi))
                 .collect();
-            let w = vec![1.0; y.len()];
-            let (mut sn, mut cn) = (vec![], vec![]);
-            region_for(&model, &y, 0, &mut sn, &mut cn);
+            let (w, sn, cn) = unit_region(&model, &y);
             let reg = Region::new(&y, &w, 0.0, &sn, &cn);
             let (t, f) = refine(
                 &model,
@@ -1784,9 +1790,7 @@ mod tests {
         let y: Vec<f64> = (0..70)
             .map(|n| wf.value_at((n as f64 - tau) / 40_000.0, 1.0))
             .collect();
-        let w = vec![1.0; y.len()];
-        let (mut sn, mut cn) = (vec![], vec![]);
-        region_for(&model, &y, 0, &mut sn, &mut cn);
+        let (w, sn, cn) = unit_region(&model, &y);
         let reg = Region::new(&y, &w, 0.0, &sn, &cn);
         let (t, f) = refine(&model, &reg, [0.0; 2], 1, 0, 19.0, 22.0);
         assert_eq!(t, 20.5);
@@ -2243,9 +2247,7 @@ mod tests {
                 let y: Vec<f64> = (0..len)
                     .map(|n| amp * wf.value_at((n as f64 - tau) / fs, phi) + sigma * rng.gaussian())
                     .collect();
-                let w = vec![1.0; y.len()];
-                let (mut sn, mut cn) = (vec![], vec![]);
-                region_for(&model, &y, 0, &mut sn, &mut cn);
+                let (w, sn, cn) = unit_region(&model, &y);
                 let reg = Region::new(&y, &w, 0.0, &sn, &cn);
                 let eval = |t: f64| lsq(&model, &reg, &[t], true);
                 let (lo, hi) = (tau.floor() - 1.0, tau.floor() + 2.0);
@@ -2323,9 +2325,7 @@ mod tests {
                     0.2 * wf.value_at((n as f64 - tau) / 40_000.0, phi) + 0.02 * rng.gaussian()
                 })
                 .collect();
-            let w = vec![1.0; y.len()];
-            let (mut sn, mut cn) = (vec![], vec![]);
-            region_for(&model, &y, 0, &mut sn, &mut cn);
+            let (w, sn, cn) = unit_region(&model, &y);
             let reg = Region::new(&y, &w, 0.0, &sn, &cn);
             let eval = |t: f64| lsq(&model, &reg, &[t], true);
             let (lo, hi) = (tau.floor() - 1.0, tau.floor() + 2.0);

@@ -30,7 +30,7 @@
 //!
 //! Cost: at most 3 detections per ping, each `(cosine + resonator grid) ×
 //! (scan + refinement)` least-squares solves over a fixed-length region,
-//! all on buffers allocated in [`ShapeEstimator::new`]; it runs where the
+//! all on buffers allocated in `ShapeEstimator::new`; it runs where the
 //! core finishes a window, so it does not depend on how the stream is
 //! chunked. Firmware that knows its transducer gives
 //! [`PulseShape::Given`] and the envelope in `RangingConfig::waveform`.
