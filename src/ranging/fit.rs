@@ -1734,23 +1734,13 @@ fn brent(
 mod tests {
     use super::*;
 
-    /// Unit weights and the model's tables over `y` (from sample 0): the
-    /// parts of a test's `Region`.
+    /// Unit weights and the model's carrier tables over `y` (from sample
+    /// 0): the parts of a test's `Region`.
     fn unit_region(model: &PulseModel, y: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let (mut sn, mut cn) = (vec![], vec![]);
-        region_for(model, y, 0, &mut sn, &mut cn);
+        let (sn, cn) = (0..y.len())
+            .map(|m| (model.omega * m as f64).sin_cos())
+            .unzip();
         (vec![1.0; y.len()], sn, cn)
-    }
-
-    fn region_for(model: &PulseModel, y: &[f64], n0: i64, sn: &mut Vec<f64>, cn: &mut Vec<f64>) {
-        sn.clear();
-        cn.clear();
-        for m in 0..y.len() {
-            let (s, c) = (model.omega * m as f64).sin_cos();
-            sn.push(s);
-            cn.push(c);
-        }
-        let _ = n0;
     }
 
     #[test]
