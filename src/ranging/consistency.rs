@@ -160,7 +160,7 @@ fn later_than_agreed_start(arrival_s: f64, band_hi_s: f64, agreeing: u32) -> boo
 /// Whether two arrivals of one ping can be one emission: their ranges
 /// within the triangle's side plus the tolerance and both arrivals' timing
 /// slack (Eq. (1)–(3)).
-fn agree(config: &RangingConfig, a: &ChannelArrival, b: &ChannelArrival) -> bool {
+pub(crate) fn agree(config: &RangingConfig, a: &ChannelArrival, b: &ChannelArrival) -> bool {
     let base_m = config.detection.array_side_m + config.detection.consistency_tolerance_m;
     (a.range_m - b.range_m).abs() <= base_m + slack_m(config, a.snr_db) + slack_m(config, b.snr_db)
 }

@@ -79,7 +79,7 @@
 //! reported missing, never invented.
 
 use super::config::RangingConfig;
-use super::consistency::slack_m;
+use super::consistency;
 use super::decide::Window;
 use super::record::{PingRecord, CHANNELS};
 use super::RangingError;
@@ -496,8 +496,6 @@ fn measurement(
     offset_m: &[f64; CHANNELS],
     offset_var_m2: &[f64; CHANNELS],
 ) -> Option<(f64, f64)> {
-    let d = &config.detection;
-    let base_m = d.array_side_m + d.consistency_tolerance_m;
     let (mut n, mut sum, mut e, mut var_o) = (0usize, 0.0, 0.0, 0.0);
     for (i, a) in rec.channels.iter().enumerate() {
         let Some(a) = a else { continue };
@@ -505,13 +503,13 @@ fn measurement(
         sum += a.range_m - offset_m[i];
         var_o += offset_var_m2[i];
         e += evidence(a.snr_db);
-        // Pairwise as `consistency::enforce` checks: side + tolerance + each
-        // arrival's timing slack.
-        for b in rec.channels[i + 1..].iter().flatten() {
-            let allowed = base_m + slack_m(config, a.snr_db) + slack_m(config, b.snr_db);
-            if (a.range_m - b.range_m).abs() > allowed {
-                return None;
-            }
+        // Pairwise as `consistency::enforce` checks.
+        if rec.channels[i + 1..]
+            .iter()
+            .flatten()
+            .any(|b| !consistency::agree(config, a, b))
+        {
+            return None;
         }
     }
     if n < 2 {
