@@ -2187,33 +2187,6 @@ mod tests {
         );
     }
 
-    /// The delay's CRB (samples) of one path `amp·value_at` in white noise
-    /// of s.d. `sigma` on samples `0..len`, amplitude and phase unknown:
-    /// `σ²/(d·d − d·P d)`, `d = ∂μ/∂τ` by central difference, `P` the
-    /// projection on the path's (sin, cos) pair (the nuisance left out: a
-    /// slightly smaller bound, so a stricter test).
-    fn delay_crb_samples(
-        wf: &Waveform,
-        fs: f64,
-        tau: f64,
-        amp: f64,
-        sigma: f64,
-        len: usize,
-    ) -> f64 {
-        let mu = |t: f64, phi: f64, n: usize| amp * wf.value_at((n as f64 - t) / fs, phi);
-        let h = 1e-4;
-        let (mut uu, mut uv, mut vv, mut du, mut dv, mut dd) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for n in 0..len {
-            let (u, v) = (mu(tau, 0.0, n), mu(tau, 0.5 * PI, n));
-            let d = (mu(tau + h, 0.3, n) - mu(tau - h, 0.3, n)) / (2.0 * h);
-            (uu, uv, vv) = (uu + u * u, uv + u * v, vv + v * v);
-            (du, dv, dd) = (du + d * u, dv + d * v, dd + d * d);
-        }
-        let det = uu * vv - uv * uv;
-        let projected = (vv * du * du - 2.0 * uv * du * dv + uu * dv * dv) / det;
-        sigma / (dd - projected).sqrt()
-    }
-
     #[test]
     fn refinement_stops_within_a_twentieth_of_the_crb() {
         use crate::rng::Rng;
@@ -2254,7 +2227,16 @@ mod tests {
                 } else {
                     (x0, best)
                 };
-                let crb = delay_crb_samples(&wf, fs, tau, amp, sigma, len);
+                // The delay's CRB at this offset and phase (no clipping).
+                let crb = crate::ranging::crb::clipped_arrival_time_std_at_samples(
+                    &wf,
+                    fs,
+                    tau.fract(),
+                    phi,
+                    amp,
+                    sigma,
+                    f64::INFINITY,
+                );
                 let off = (tb - tg).abs() / crb;
                 worst = worst.max(off);
                 worst_excess = worst_excess.max((fb.rss - fg.rss) / (sigma * sigma));
