@@ -638,20 +638,25 @@ const KNOWN_MISSES: &[(&str, &str)] = &[
     // the bottom echo 2–8 m later; in harbour noise, clicks and ship tonals.
     (
         "stress multipath rect:",
-        "p95 14.83 cm, max 403.62 cm, detection 95.3 %",
+        "p95 14.83 cm, max 403.62 cm, detection 95.7 %",
     ),
+    // (Session 9, the onset threshold at the lookback's 1e-4 false-alarm
+    // level instead of 16 dB: rect detection 95.3 → 95.7 %; ramped p95
+    // 23.55 → 18.49 cm, 10 → 7 fixes off, detection 97.0 → 96.7 %.)
     (
         "stress multipath ramped:",
-        "p95 23.55 cm, max 778.91 cm, detection 97.0 %",
+        "p95 18.49 cm, max 778.91 cm, detection 96.7 %",
     ),
     // (With the in-band front end, `ranging::front_end`, and the white
     // noise level in its windows; before the front end rect p95 8.86 cm,
     // max 95.7 m, 97.0 %, ramped p95 5.87 cm, max 18.32 cm, 96.3 %; with
     // it but the filtered samples' own variance as the noise level rect
     // p95 5.43 cm, max 37.71 cm, 96.7 %, ramped 5.41 cm, 17.25 cm, 96.7 %.)
+    // Session 9 (the onset threshold): rect p95 5.70 → 5.53 cm, max
+    // 161.66 → 37.71 cm, the 2 fixes more than 0.5 m off gone.
     (
         "stress harbour rect:",
-        "p95 5.70 cm, max 161.66 cm, detection 97.7 %",
+        "p95 5.53 cm, max 37.71 cm, detection 97.7 %",
     ),
     (
         "stress harbour ramped:",

@@ -23,6 +23,17 @@ use tracking_buoy::synth::sweep::{
     SweepClass, SweepScenario, CLASSES,
 };
 
+/// `println!` that ends the program quietly when stdout is closed (the
+/// table piped into `head`), instead of panicking on the broken pipe.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(0);
+        }
+    }};
+}
+
 /// Whether channel A's first-ping echo delays lie in issue 8 item 2's
 /// stated ranges: surface echo 0.05–0.6 ms, bottom echo 2–15 ms behind the
 /// direct path (a missing echo is in range).
@@ -45,7 +56,7 @@ fn arg<T: std::str::FromStr>(args: &[String], name: &str) -> Option<T> {
 }
 
 fn header() {
-    println!(
+    out!(
         "| {:<17} | {:>5} | {:>6} | {:>7} | {:>8} | {:>7} | {:>7} | {:>8} | {:>5} | {:>9} |",
         "class",
         "scen.",
@@ -58,9 +69,18 @@ fn header() {
         "false",
         "invented"
     );
-    println!(
+    out!(
         "|{:-<19}|{:-<7}|{:-<8}|{:-<9}|{:-<10}|{:-<9}|{:-<9}|{:-<10}|{:-<7}|{:-<11}|",
-        "", "", "", "", "", "", "", "", "", ""
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        ""
     );
 }
 
@@ -70,7 +90,7 @@ fn row(name: &str, s: &ClassSummary) {
     } else {
         "-".into()
     };
-    println!(
+    out!(
         "| {:<17} | {:>5} | {:>6} | {:>7.2} | {:>8} | {:>7.2} | {:>7.2} | {:>7.1}% | {:>5} | {:>3} / {:<5} |",
         name,
         s.scenarios,
@@ -88,10 +108,10 @@ fn row(name: &str, s: &ClassSummary) {
 
 fn one(seed: u64, index: u64, seconds: f64) {
     let sc = SweepScenario::draw(seed, index);
-    println!("scenario {index} of seed {seed}: {}", sc.describe());
+    out!("scenario {index} of seed {seed}: {}", sc.describe());
     match run_scenario(&sc, seconds) {
         Ok(s) => {
-            println!(
+            out!(
                 "CRB {:.3} cm; {} of {} channel-pings detected, {} false, {} invented in {} silent",
                 s.crb_m * 100.0,
                 s.detected,
@@ -102,13 +122,13 @@ fn one(seed: u64, index: u64, seconds: f64) {
             );
             let ms =
                 |d: Option<f64>| d.map_or("none".to_string(), |d| format!("{:.3} ms", d * 1e3));
-            println!(
+            out!(
                 "channel A, first ping: surface echo {} and bottom echo {} behind the direct path",
                 ms(s.surface_delay_s),
                 ms(s.bottom_delay_s)
             );
             for (e, (ping, ch)) in s.errors_m.iter().zip(&s.fix_at) {
-                println!("ping {ping:3} channel {ch}: error {:+.2} cm", e * 100.0);
+                out!("ping {ping:3} channel {ch}: error {:+.2} cm", e * 100.0);
             }
         }
         Err(e) => {
@@ -169,7 +189,7 @@ fn main() {
     if let Some(keep) = delays {
         rows.retain(|r| stated_delays(&r.1) == keep);
     }
-    println!(
+    out!(
         "{n} scenarios of seed {seed}, {seconds} s each ({:.0} s of capture), in {:.1} s wall\n",
         n as f64 * seconds,
         t0.elapsed().as_secs_f64()
@@ -190,7 +210,7 @@ fn main() {
     // echo overlapping the pulse, a surface echo under 2 samples that
     // cancels it into its derivative). Split, so each goal is judged on the
     // stated ranges and the rest is reported beside it.
-    println!();
+    out!();
     header();
     for class in [SweepClass::Shallow, SweepClass::Harbour] {
         for (label, keep) in [("stated", true), ("outside", false)] {
@@ -204,7 +224,7 @@ fn main() {
             }
         }
     }
-    println!();
+    out!();
     header();
     for fs in tracking_buoy::synth::sweep::space::SAMPLE_RATES_HZ {
         row(
@@ -230,11 +250,11 @@ fn main() {
                 .filter(|r| matches!(r.0.shape, PulseShape::Resonator { .. })),
         ),
     );
-    println!();
-    println!("Worst 10 (false + invented fixes, then misses, then max error):");
+    out!();
+    out!("Worst 10 (false + invented fixes, then misses, then max error):");
     worst_first(&mut rows);
     for (sc, s) in rows.iter().take(10) {
-        println!(
+        out!(
             "  max {:6.2} cm, {}/{} detected, {} false, {} invented: {}\n    {}",
             s.max_abs_m() * 100.0,
             s.detected,

@@ -65,10 +65,12 @@ const OPEN: Levels = Levels {
     max_max_m: 0.205,
     max_rmse_over_crb: 1.30,
 };
-/// Shallow water. Measured: detection 92.17 % (92.49 % before session 7's
-/// later-path rule), 0 false, p95 9.68 cm, max 44.72 cm, RMSE/CRB 1.78
-/// (99.5 % and p95 8.62 cm on the 24 draws whose echo delays lie in the
-/// issue's stated ranges, `examples/sweep.rs`).
+/// Shallow water. Measured: detection 92.40 % (92.17 % before session 9's
+/// earlier-onset threshold, 92.49 % before session 7's later-path rule),
+/// 0 false, p95 9.87 cm (9.68 before session 9), max 44.72 cm, RMSE/CRB
+/// 1.78 (99.7 % and p95 8.67 cm on the 24 draws whose echo delays lie in
+/// the stated ranges, `examples/sweep.rs`; 99.5 % and 8.16 cm
+/// before session 9).
 const SHALLOW: Levels = Levels {
     min_detection: 0.904,
     max_false_fixes: 3,
@@ -76,19 +78,27 @@ const SHALLOW: Levels = Levels {
     max_max_m: 0.60,
     max_rmse_over_crb: 2.29,
 };
-/// Overhead. Measured: detection 99.07 %, 3 false, p95 5.91 cm, max
-/// 1.72 m, RMSE/CRB 2.52 (session 7: the later-path rule, the two-path
-/// hypothesis on the unmasked samples and its brackets following the
-/// start; before: 99.07 %, 3 false, p95 6.91 cm, RMSE/CRB 2.64).
+/// Overhead. Measured: detection 99.40 %, 1 false, p95 5.90 cm, max
+/// 54.9 cm, RMSE/CRB 1.44 (session 9: the earlier-onset threshold at the
+/// lookback's 1e-4 false-alarm level; before it 99.07 %, 3 false, p95
+/// 5.91 cm, max 1.72 m, RMSE/CRB 2.52; session 7: the later-path rule, the
+/// two-path hypothesis on the unmasked samples and its brackets following
+/// the start; before: 99.07 %, 3 false, p95 6.91 cm, RMSE/CRB 2.64).
 const OVERHEAD: Levels = Levels {
     min_detection: 0.970,
-    max_false_fixes: 5,
+    max_false_fixes: 3,
     max_p95_m: 0.074,
-    max_max_m: 2.16,
-    max_rmse_over_crb: 3.15,
+    max_max_m: 0.69,
+    max_rmse_over_crb: 1.80,
 };
-/// Harbour. Measured: detection 98.60 % (1201 fixes), 8 false, p95
-/// 9.79 cm, max 7.77 m, RMSE/CRB 15.96, 0 invented, with session 7's
+/// Harbour. Measured: detection 98.61 % (1201 fixes), 4 false, p95
+/// 9.19 cm, max 7.74 m, RMSE/CRB 2.82, 0 invented (session 9: the
+/// earlier-onset threshold at the lookback's 1e-4 false-alarm level, then
+/// a clean later path weaker than a pulse two channels agree on reported
+/// missing, `consistency::later_path_is_weaker`: 98.92 %, 6 false, p95
+/// 9.76 cm, RMSE/CRB 11.37 between the two; before both 98.60 % (1201
+/// fixes), 8 false, p95 9.79 cm, RMSE/CRB 15.96),
+/// with session 7's
 /// later-path rule (without its "only a track gates" condition: 98.36 %,
 /// 5 false, RMSE/CRB 11.4; before the rule: 98.85 %, 9 false), the in-band
 /// front end (`ranging::front_end`) and the white noise level in its
@@ -97,10 +107,10 @@ const OVERHEAD: Levels = Levels {
 /// RMSE/CRB 261).
 const HARBOUR: Levels = Levels {
     min_detection: 0.969,
-    max_false_fixes: 10,
-    max_p95_m: 0.123,
+    max_false_fixes: 6,
+    max_p95_m: 0.115,
     max_max_m: 9.7,
-    max_rmse_over_crb: 20.0,
+    max_rmse_over_crb: 3.5,
 };
 /// Clipped (1–4× full scale, int16). Measured with the censored-data ML
 /// delay (`ranging::censored`, session 7): detection 100.00 %, 0 false, p95

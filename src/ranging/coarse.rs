@@ -41,6 +41,29 @@ const QUAD_MAX_RATE_OFFSET: f64 = 0.02 / core::f64::consts::PI;
 /// which loses 2.5·10⁻⁶.
 const FLAT_MAX_LOSS: f64 = 1e-4;
 
+/// Largest magnitude of a baseband tap component, relative to the largest
+/// tap, that is taken for a rounding remainder of zero and set to exactly
+/// 0: 2⁻⁴⁰ ≈ 9·10⁻¹³. At fs = 4·f0 exactly, a tone's real components
+/// `x(4i) − x(4i+2)` are `env·(sin 2πi − sin(2πi + π))`, zero but for the
+/// f64 rounding of the phase `2π·f0·t` (about 2⁻⁵³ × the phase, below 2⁻⁴⁴
+/// for any support under 100 ms). The filter sums in f32, whose rounding
+/// of one tap is 2⁻²⁴: a component 2¹⁶ times smaller moves no output by a
+/// measurable amount, and a template with one component exactly zero is
+/// correlated with half the multiplications ([`Axis`]).
+const ZERO_TAP_REL: f64 = 1.0 / (1u64 << 40) as f64;
+
+/// Which baseband component of the template is exactly zero.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Axis {
+    /// Neither: four real products per complex tap.
+    Both,
+    /// Every `h_re` is 0 (a tone at fs = 4·f0 with the sine phase of
+    /// `Waveform::value_at(t, 0)`): `Σ b·conj(h) = Σ b_im·h_im − j·Σ b_re·h_im`.
+    Imag,
+    /// Every `h_im` is 0: `Σ b·conj(h) = Σ b_re·h_re + j·Σ b_im·h_re`.
+    Real,
+}
+
 /// The coarse detector of one stream configuration.
 #[derive(Clone, Debug)]
 pub(crate) enum Coarse {
@@ -52,6 +75,8 @@ pub(crate) enum Coarse {
         /// All taps equal (a rectangular tone whose length is a whole number
         /// of carrier periods): the correlation is a complex boxcar sum.
         constant: Option<(f32, f32)>,
+        /// The component of every tap that is exactly zero, if any.
+        axis: Axis,
     },
     /// Full-rate complex correlation.
     Direct {
@@ -94,10 +119,30 @@ impl Coarse {
             let kept = (l as f64) * (mr * mr + mi * mi) / energy.max(f64::MIN_POSITIVE);
             let flat = energy > 0.0 && 1.0 - kept <= FLAT_MAX_LOSS;
             let constant = flat.then_some((mr as f32, mi as f32));
+            // Rounding remainders of zero components become exact zeros.
+            let peak = h_re
+                .iter()
+                .zip(&h_im)
+                .map(|(&r, &i)| f64::from(r).hypot(f64::from(i)))
+                .fold(0.0f64, f64::max);
+            let negligible =
+                |h: &[f32]| h.iter().all(|&x| f64::from(x).abs() <= ZERO_TAP_REL * peak);
+            let axis = if peak == 0.0 {
+                Axis::Both
+            } else if negligible(&h_re) {
+                h_re.fill(0.0);
+                Axis::Imag
+            } else if negligible(&h_im) {
+                h_im.fill(0.0);
+                Axis::Real
+            } else {
+                Axis::Both
+            };
             Coarse::Quadrature {
                 h_re,
                 h_im,
                 constant,
+                axis,
             }
         } else {
             let u = (0..n)
@@ -147,6 +192,7 @@ impl Coarse {
                 h_re,
                 h_im,
                 constant,
+                axis,
             } => {
                 let l = h_re.len();
                 let nb = count + l - 1;
@@ -199,32 +245,12 @@ impl Coarse {
                     }
                     return;
                 }
-                let mut q = 0;
-                while q + BLOCK <= count {
-                    let mut ar = [0.0f32; BLOCK];
-                    let mut ai = [0.0f32; BLOCK];
-                    for i in 0..l {
-                        let (hr, hi) = (h_re[i], h_im[i]);
-                        let br = &sre[q + i..q + i + BLOCK];
-                        let bi = &sim[q + i..q + i + BLOCK];
-                        for k in 0..BLOCK {
-                            ar[k] += br[k] * hr + bi[k] * hi;
-                            ai[k] += bi[k] * hr - br[k] * hi;
-                        }
-                    }
-                    for k in 0..BLOCK {
-                        out[q + k] = ar[k] * ar[k] + ai[k] * ai[k];
-                    }
-                    q += BLOCK;
-                }
-                while q < count {
-                    let (mut ar, mut ai) = (0.0f32, 0.0f32);
-                    for i in 0..l {
-                        ar += sre[q + i] * h_re[i] + sim[q + i] * h_im[i];
-                        ai += sim[q + i] * h_re[i] - sre[q + i] * h_im[i];
-                    }
-                    out[q] = ar * ar + ai * ai;
-                    q += 1;
+                let (sre, sim) = (&sre[..nb], &sim[..nb]);
+                match axis {
+                    Axis::Both => correlate_both(sre, sim, h_re, h_im, out),
+                    // Negated imaginary part: the same power.
+                    Axis::Imag => correlate_one(sim, sre, h_im, out),
+                    Axis::Real => correlate_one(sre, sim, h_re, out),
                 }
             }
             Coarse::Direct { u, v } => {
@@ -306,6 +332,85 @@ impl Coarse {
     }
 }
 
+/// `out[q] = |Σ_i b[q+i]·conj(h[i])|²` with `b = bre + j·bim`, four real
+/// products per tap, blocked by `BLOCK` outputs.
+fn correlate_both(bre: &[f32], bim: &[f32], h_re: &[f32], h_im: &[f32], out: &mut [f32]) {
+    let (count, l) = (out.len(), h_re.len());
+    let mut q = 0;
+    while q + BLOCK <= count {
+        let mut ar = [0.0f32; BLOCK];
+        let mut ai = [0.0f32; BLOCK];
+        for i in 0..l {
+            let (hr, hi) = (h_re[i], h_im[i]);
+            let br = &bre[q + i..q + i + BLOCK];
+            let bi = &bim[q + i..q + i + BLOCK];
+            for k in 0..BLOCK {
+                ar[k] += br[k] * hr + bi[k] * hi;
+                ai[k] += bi[k] * hr - br[k] * hi;
+            }
+        }
+        power(&mut out[q..q + BLOCK], &ar, &ai);
+        q += BLOCK;
+    }
+    while q < count {
+        let (mut ar, mut ai) = (0.0f32, 0.0f32);
+        for i in 0..l {
+            ar += bre[q + i] * h_re[i] + bim[q + i] * h_im[i];
+            ai += bim[q + i] * h_re[i] - bre[q + i] * h_im[i];
+        }
+        out[q] = ar * ar + ai * ai;
+        q += 1;
+    }
+}
+
+/// `o[k] = ar[k]² + ai[k]²` for one block, in two passes (the same
+/// rounding): written as one, the compiler pairs each `ar[k]` with its
+/// `ai[k]` in a vector and gathers the samples lane by lane.
+#[inline(always)]
+fn power(o: &mut [f32], ar: &[f32; BLOCK], ai: &[f32; BLOCK]) {
+    for k in 0..BLOCK {
+        o[k] = ar[k] * ar[k];
+    }
+    for k in 0..BLOCK {
+        o[k] += ai[k] * ai[k];
+    }
+}
+
+/// `out[q] = (Σ_i p[q+i]·h[i])² + (Σ_i s[q+i]·h[i])²`: [`correlate_both`]
+/// for a template with one component exactly zero, the other `h`
+/// ([`Axis`]; `p` the samples it pairs with in the real part, `s` the
+/// others). Bit for bit the same outputs as `correlate_both` on that
+/// template: each zero product is ±0, which leaves a non-zero sum
+/// unchanged (and a zero sum zero up to its sign, which squaring drops);
+/// a negated product's sum is the negated sum (rounding is symmetric), and
+/// squaring drops the sign.
+fn correlate_one(p: &[f32], s: &[f32], h: &[f32], out: &mut [f32]) {
+    let (count, l) = (out.len(), h.len());
+    let mut q = 0;
+    while q + BLOCK <= count {
+        let mut ar = [0.0f32; BLOCK];
+        let mut ai = [0.0f32; BLOCK];
+        for (i, &hk) in h.iter().enumerate() {
+            let (bp, bs) = (&p[q + i..q + i + BLOCK], &s[q + i..q + i + BLOCK]);
+            for k in 0..BLOCK {
+                ar[k] += bp[k] * hk;
+                ai[k] += bs[k] * hk;
+            }
+        }
+        power(&mut out[q..q + BLOCK], &ar, &ai);
+        q += BLOCK;
+    }
+    while q < count {
+        let (mut ar, mut ai) = (0.0f32, 0.0f32);
+        for i in 0..l {
+            ar += p[q + i] * h[i];
+            ai += s[q + i] * h[i];
+        }
+        out[q] = ar * ar + ai * ai;
+        q += 1;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -336,6 +441,69 @@ mod tests {
                 assert!((o as f64 - n).abs() <= 1e-4 * n.max(1.0), "{q}: {o} vs {n}");
             }
         }
+    }
+
+    #[test]
+    fn one_axis_templates_are_the_general_loop_bit_for_bit() {
+        use crate::waveform::Envelope;
+        let mut rng = Rng::new(17);
+        let raw: Vec<f32> = (0..2400).map(|_| (0.3 * rng.gaussian()) as f32).collect();
+        let resonator = Waveform {
+            envelope: Envelope::Resonator { q: 3.6 },
+            ..Waveform::default()
+        };
+        for wf in [
+            Waveform::default().with_ramps(1e-4),
+            Waveform::default().with_ramps(5e-5),
+            resonator,
+            Waveform::default(),
+        ] {
+            let c = Coarse::new(&wf, 40_000.0, DetectorChoice::Auto);
+            let Coarse::Quadrature {
+                h_re, h_im, axis, ..
+            } = &c
+            else {
+                panic!("{wf:?}: not the quadrature path");
+            };
+            // A tone at exactly 4·f0 has real taps only from rounding.
+            assert_eq!(*axis, Axis::Imag, "{wf:?}");
+            assert!(h_re.iter().all(|&x| x == 0.0));
+            assert!(h_im.iter().any(|&x| x != 0.0));
+            // Odd counts exercise the unblocked tail too.
+            for count in [1, 7, 8, 93, (raw.len() - c.span()) / 4] {
+                let mut out = vec![0.0f32; count];
+                let mut a = vec![7.0f32; c.scratch_len(count)];
+                let mut b = vec![-3.0f32; c.scratch_len(count)];
+                c.compute(&raw, &mut out, &mut a, &mut b);
+                let nb = count + h_re.len() - 1;
+                let bre: Vec<f32> = raw[..4 * nb].chunks_exact(4).map(|g| g[0] - g[2]).collect();
+                let bim: Vec<f32> = raw[..4 * nb].chunks_exact(4).map(|g| g[3] - g[1]).collect();
+                let mut general = vec![0.0f32; count];
+                correlate_both(&bre, &bim, h_re, h_im, &mut general);
+                if let Coarse::Quadrature { constant: None, .. } = &c {
+                    for (q, (o, g)) in out.iter().zip(&general).enumerate() {
+                        assert_eq!(o.to_bits(), g.to_bits(), "{wf:?} count {count} lag {q}");
+                    }
+                }
+                for (q, &o) in out.iter().enumerate() {
+                    let n = c.naive(&raw, 0, q as i64);
+                    assert!((o as f64 - n).abs() <= 1e-4 * n.max(1.0), "{q}: {o} vs {n}");
+                }
+            }
+        }
+        // Off 4·f0 (a clock error) both components are real.
+        let c = Coarse::new(
+            &Waveform::default().with_ramps(1e-4),
+            40_000.0 * (1.0 - 87e-6),
+            DetectorChoice::Auto,
+        );
+        assert!(matches!(
+            c,
+            Coarse::Quadrature {
+                axis: Axis::Both,
+                ..
+            }
+        ));
     }
 
     #[test]

@@ -43,7 +43,9 @@ pub struct DetectionConfig {
     /// fit fails the shape check.
     pub two_path: bool,
     /// Least SNR of an accepted two-path fit (the direct path's pulse power
-    /// over the noise variance per sample), dB. Weaker,
+    /// over the noise variance per sample), dB, for a 1 ms drive at 40 kHz
+    /// (40 samples); at other rates and drive lengths the floor is the same
+    /// pulse energy `SNR·N` (10 dB at 40 kHz is 6.2 dB at 96 kHz). Weaker,
     /// a short spurious burst fits the two-path model (a direct path and a
     /// near-cancelling echo one burst-length later) about as well as a true
     /// overlap does.
@@ -80,8 +82,13 @@ pub struct DetectionConfig {
     /// inverted surface echo, ahead of a clean bottom echo), s; 0 disables.
     /// Quadrature path (fs = 4·f0) only.
     pub lookback_s: f64,
-    /// Energy of a 4-sample group over its white-noise mean that marks an
-    /// onset, dB (16 dB: ~1e-17 per group in white noise).
+    /// Carrier energy of a one-period group (`ranging::onset`) over its
+    /// white-noise mean that marks an onset, dB. The default,
+    /// [`onset_threshold_db_for`] of the default lookback and carrier, is
+    /// the level white noise reaches somewhere in the lookback with
+    /// probability [`ONSET_FALSE_ALARM`]: 11.5 dB for 15 ms at 10 kHz
+    /// (150 groups). A group that passes is only a candidate: the fits
+    /// and shape checks decide it.
     pub onset_threshold_db: f32,
     /// Side of the hydrophone triangle, m: two arrivals of one ping cannot
     /// differ by more than `side + consistency_tolerance_m` in range
@@ -124,6 +131,27 @@ pub struct DetectionConfig {
     pub in_band_front_end: bool,
 }
 
+/// Default [`DetectionConfig::lookback_s`], s: the longest delay of a
+/// bottom echo behind its direct path that issue 8 states (2–15 ms).
+pub const DEFAULT_LOOKBACK_S: f64 = 15e-3;
+
+/// Probability that white noise alone marks an onset somewhere in one
+/// lookback: the same 1e-4 at which every shape rule rejects a true pulse
+/// (`SHAPE_Z`).
+pub const ONSET_FALSE_ALARM: f64 = 1e-4;
+
+/// The onset threshold, dB over the group's white-noise mean, at which
+/// noise alone crosses it somewhere in `lookback_s` with probability
+/// [`ONSET_FALSE_ALARM`]. A group of one carrier period holds the carrier's
+/// two quadratures, so its energy is σ²·χ²(2), and energy over its mean
+/// 2σ² is exponential: `P(r > t) = e^(−t)` per group. The lookback holds
+/// `n = lookback_s·carrier_hz` groups (on a fixed grid, one period each),
+/// so `n·e^(−t) = P` gives `t = ln(n/P)`: 14.2 (11.5 dB) for 150 groups.
+pub fn onset_threshold_db_for(lookback_s: f64, carrier_hz: f64) -> f32 {
+    let groups = (lookback_s * carrier_hz).max(1.0);
+    (10.0 * (groups / ONSET_FALSE_ALARM).ln().log10()) as f32
+}
+
 impl Default for DetectionConfig {
     fn default() -> Self {
         DetectionConfig {
@@ -141,8 +169,11 @@ impl Default for DetectionConfig {
             marginal_snr_db: 6.0,
             outlier_sigmas: 6.0,
             detector: DetectorChoice::Auto,
-            lookback_s: 15e-3,
-            onset_threshold_db: 16.0,
+            lookback_s: DEFAULT_LOOKBACK_S,
+            onset_threshold_db: onset_threshold_db_for(
+                DEFAULT_LOOKBACK_S,
+                crate::waveform::DEFAULT_CARRIER_HZ,
+            ),
             array_side_m: crate::geometry::PAPER_SIDE_M,
             consistency_tolerance_m: 0.15,
             max_jump_m: 5.0,
@@ -327,5 +358,24 @@ impl RangingConfig {
     /// Time at which emission `k` happens, `t_k = t_0 + k·T`, s.
     pub fn emission_s(&self, k: u64) -> f64 {
         self.first_emission_s + k as f64 * self.interval_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_onset_threshold_is_the_lookbacks_false_alarm_level() {
+        // 150 groups of 0.1 ms in 15 ms: ln(150/1e-4) = 14.22 = 11.53 dB.
+        let d = DetectionConfig::default();
+        assert!(
+            (d.onset_threshold_db - 11.53).abs() < 0.01,
+            "{}",
+            d.onset_threshold_db
+        );
+        // Ten times the lookback: ln(1500/1e-4) = 16.52 = 12.18 dB.
+        assert!((onset_threshold_db_for(0.15, 10e3) - 12.18).abs() < 0.01);
+        RangingConfig::default().validate().unwrap();
     }
 }

@@ -9,9 +9,12 @@
 //! missing if nothing fits there. Any arrival LATER than a pulse start on
 //! which at least two channels agree is replaced by a pulse start the
 //! channel holds in their band (the direct path is the first: a later
-//! candidate is a later path, `later_than_agreed_start`). Otherwise a `Good` (clean) arrival is never removed: an impossible but
-//! clean triple is reported as measured, for the preprocessing triangle
-//! check to flag with its reason.
+//! candidate is a later path, `later_than_agreed_start`); when the channel
+//! holds none there and its arrival is weaker than the agreeing pulse, it
+//! is that emission's later path and reported missing
+//! (`later_path_is_weaker`). Otherwise a `Good` (clean) arrival is never
+//! removed: an impossible but clean triple is reported as measured, for
+//! the preprocessing triangle check to flag with its reason.
 //!
 //! Which channels are trusted: among the subsets of detected channels whose
 //! ranges all lie within `s + tolerance`, the largest, then the one with the
@@ -24,6 +27,7 @@
 //! channels agree on a wrong arrival it cannot help.)
 
 use super::config::RangingConfig;
+use super::decide::SHAPE_Z;
 use super::record::{ArrivalQuality, ChannelArrival, PingRecord, CHANNELS};
 
 fn weight(a: &ChannelArrival) -> u32 {
@@ -132,12 +136,19 @@ pub(crate) fn enforce(
         if a.quality == ArrivalQuality::Marginal {
             rec.channels[ch] = redo(ch, band_lo, band_hi);
         } else if later_than_agreed_start(a.arrival_s, band_hi, agreeing) {
-            // Replaced only when this channel's own samples hold the pulse
-            // start in the band: otherwise the clean arrival is reported as
-            // measured, for the triangle check.
-            if let Some(found) = redo(ch, band_lo, band_hi) {
-                rec.channels[ch] = Some(found);
-            }
+            // Replaced when this channel's own samples hold the pulse start
+            // in the band; otherwise missing when the agreeing channels'
+            // pulse is the stronger (`later_path_is_weaker`), else reported
+            // as measured, for the triangle check.
+            let strongest = (0..CHANNELS)
+                .filter(|&c| mask & (1 << c) != 0)
+                .filter_map(|c| rec.channels[c].map(|b| b.snr_db))
+                .fold(f32::NEG_INFINITY, f32::max);
+            rec.channels[ch] = match redo(ch, band_lo, band_hi) {
+                Some(found) => Some(found),
+                None if later_path_is_weaker(config, a.snr_db, strongest) => None,
+                None => Some(a),
+            };
         }
     }
 }
@@ -157,6 +168,45 @@ fn later_than_agreed_start(arrival_s: f64, band_hi_s: f64, agreeing: u32) -> boo
     agreeing >= 2 && arrival_s >= band_hi_s
 }
 
+/// Rule "a later path is weaker than the direct path": a clean arrival
+/// after a pulse start two channels agree on, with no pulse start of its
+/// own in their band, is a later path of that emission (it cannot be its
+/// direct path: `later_than_agreed_start`) when it is weaker than the
+/// agreeing pulse (`snr_db` below their strongest): a reflection (|R| ≤ 1)
+/// over a longer path arrives weaker than the direct path. It is then
+/// reported missing instead of as this channel's range (sweep seed 1,
+/// index 177: a bottom echo 19.6 m late on one channel on 6 of 7 pings,
+/// its direct pair failing the shape check there). "Weaker" is a test:
+/// the difference of the two SNRs beyond `SHAPE_Z` of its standard
+/// deviation (`snr_db_sd`), so an arrival as strong as the pair is called
+/// weaker with probability 1e-4. A clean arrival not weaker than the
+/// agreeing pair (two channels' fits at noise level on one click, ahead of
+/// the true pulse; or a pulse the others cannot be the direct path of) is
+/// kept, for the triangle check.
+fn later_path_is_weaker(config: &RangingConfig, later_snr_db: f32, agreeing_snr_db: f32) -> bool {
+    let sd = snr_db_sd(config, later_snr_db).hypot(snr_db_sd(config, agreeing_snr_db));
+    f64::from(agreeing_snr_db - later_snr_db) > SHAPE_Z * sd
+}
+
+/// Standard deviation of an arrival's `snr_db`, dB: the fitted amplitude's
+/// relative error is `1/√(SNR·N)` (unknown amplitude and phase; `N` the
+/// pulse's energy in samples of unit amplitude, [`pulse_energy_over_noise`]), and
+/// `snr_db` is 20·log10 of the amplitude: `8.69/√(SNR·N)` (0.04 dB for the
+/// 1 ms pulse at 40 kHz and 31 dB, 0.4 dB at 12 dB).
+fn snr_db_sd(config: &RangingConfig, snr_db: f32) -> f64 {
+    20.0 * core::f64::consts::LOG10_E / pulse_energy_over_noise(config, snr_db).sqrt()
+}
+
+/// The pulse's energy over the noise variance per sample, `E/σ² = SNR·N`,
+/// at an arrival's `snr_db` (`N` the pulse's energy in samples of unit
+/// amplitude, at least 1; the SNR clamped to −20…60 dB).
+fn pulse_energy_over_noise(config: &RangingConfig, snr_db: f32) -> f64 {
+    let wf = &config.waveform;
+    let energy = wf.support_s() * config.sample_rate_hz * wf.energy_fraction();
+    let snr = 10f64.powf(snr_db.clamp(-20.0, 60.0) as f64 / 10.0);
+    snr * energy.max(1.0)
+}
+
 /// Whether two arrivals of one ping can be one emission: their ranges
 /// within the triangle's side plus the tolerance and both arrivals' timing
 /// slack (Eq. (1)–(3)).
@@ -172,10 +222,8 @@ pub(crate) fn agree(config: &RangingConfig, a: &ChannelArrival, b: &ChannelArriv
 /// every SNR of the accuracy report), and is 1.7 cm for the 1 ms pulse at
 /// 20 dB, 12 cm at 3 dB.
 pub(crate) fn slack_m(config: &RangingConfig, snr_db: f32) -> f64 {
-    let wf = &config.waveform;
-    let energy = wf.support_s() * config.sample_rate_hz * wf.energy_fraction();
-    let snr = 10f64.powf(snr_db.clamp(-20.0, 60.0) as f64 / 10.0);
-    config.sound_speed.m_per_s() * wf.support_s() / (2.0 * snr * energy.max(1.0)).sqrt()
+    config.sound_speed.m_per_s() * config.waveform.support_s()
+        / (2.0 * pulse_energy_over_noise(config, snr_db)).sqrt()
 }
 
 /// The band of arrival times, s, consistent with every arrival of the
@@ -454,7 +502,9 @@ mod tests {
         enforce(&mut early, &cfg, &mut |_, _, _| None);
         assert_eq!(early.channels[2].map(|a| a.range_m), Some(12.0));
         // A clean later arrival with no pulse start of its own in the band
-        // is kept (an impossible triple, for the triangle check).
+        // and as strong as the pair is kept (an impossible triple, for the
+        // triangle check); weaker than the pair, it is a later path of the
+        // pair's emission and reported missing.
         let mut alone = PingRecord {
             ping: 7,
             emission_s: 1.0,
@@ -466,6 +516,18 @@ mod tests {
         };
         enforce(&mut alone, &cfg, &mut |_, _, _| None);
         assert_eq!(alone.channels[2].map(|a| a.range_m), Some(38.6));
+        // Within the SNR estimate's noise of the pair (20 dB: sd 0.14 dB
+        // each, 3.719 × 0.19 = 0.72 dB) it is not called weaker; 1 dB
+        // weaker it is.
+        for (drop_db, kept) in [(0.5f32, true), (1.0, false), (3.0, false)] {
+            let mut weaker = alone;
+            weaker.channels[2] = arrival(38.6, Good);
+            if let Some(a) = weaker.channels[2].as_mut() {
+                a.snr_db -= drop_db;
+            }
+            enforce(&mut weaker, &cfg, &mut |_, _, _| None);
+            assert_eq!(weaker.channels[2].is_some(), kept, "{drop_db} dB weaker");
+        }
         assert!(
             !later_than_agreed_start(1.2, 1.1, 1),
             "one channel is no agreement"

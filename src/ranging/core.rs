@@ -577,3 +577,91 @@ impl RangingCore {
         self.window = window_for(&self.config, w.ping + 1);
     }
 }
+
+#[cfg(test)]
+mod margin_tests {
+    //! The stream buffers' capacities (`decide::StreamMargins`, no
+    //! headroom) hold what compaction leaves in them: streamed with the
+    //! in-band front end filtering (a window whose noise sits below the
+    //! band), in chunks from one frame to several blocks, no buffer ever
+    //! outgrows its capacity.
+    use super::*;
+
+    /// White noise (σ = 0.01) under a 300 Hz tonal 20 dB above it, a 1 ms
+    /// 10 kHz pulse every ping: seeded (`crate::rng`), three channels alike.
+    fn capture(fs: f64, seconds: f64) -> Vec<f32> {
+        let n = (seconds * fs) as usize;
+        let mut rng = crate::rng::Rng::new(9);
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / fs;
+                let g = rng.gaussian();
+                let local = t % 0.2 - 0.031;
+                let pulse = if (0.0..1e-3).contains(&local) {
+                    0.05 * (2.0 * std::f64::consts::PI * 10e3 * local).sin()
+                } else {
+                    0.0
+                };
+                let ship = 0.1 * (2.0 * std::f64::consts::PI * 300.0 * t).sin();
+                (0.01 * g + ship + pulse) as f32
+            })
+            .collect()
+    }
+
+    #[test]
+    fn stream_buffers_never_outgrow_their_capacities() {
+        for fs in [40e3, 48e3, 96e3] {
+            let config = RangingConfig {
+                sample_rate_hz: fs,
+                ..RangingConfig::default()
+            };
+            let x = capture(fs, 1.1);
+            let mut core = RangingCore::new(config).unwrap();
+            let delay = core.front.delay() as i64;
+            assert!(delay > 2, "fs {fs}: the front end is on");
+            let caps = |c: &RangingCore| {
+                c.chans
+                    .iter()
+                    .map(|ch| {
+                        [
+                            ch.raw.capacity(),
+                            ch.fil.capacity(),
+                            ch.coarse.capacity(),
+                            ch.cfil.capacity(),
+                        ]
+                    })
+                    .collect::<Vec<_>>()
+            };
+            let before = caps(&core);
+            let buf = core.decider.buffers();
+            let ws = (config.window_len_s * fs).ceil() as i64;
+            // What the check required before session 9: one front-end
+            // delay, not two, on top of the window's raw samples.
+            let (span, step) = (core.coarse.span() as i64, core.coarse.step() as i64);
+            let old_raw_need = StreamMargins::window_case(&buf, ws, 0)
+                .max(StreamMargins::coarse_case(span, step, BLOCK as i64))
+                + delay;
+            for chunk in [1usize, 997, 2048, 5000] {
+                core.reset();
+                let (mut max_raw, mut filtered, mut pings) = (0usize, false, 0usize);
+                for part in x.chunks(chunk) {
+                    core.push_planar_f32(part, part, part, &mut |_| pings += 1)
+                        .unwrap();
+                    for ch in &core.chans {
+                        max_raw = max_raw.max(ch.raw.len());
+                        filtered |= !ch.fil.is_empty();
+                    }
+                }
+                assert_eq!(caps(&core), before, "fs {fs}, chunks of {chunk}");
+                assert!(pings >= 4, "fs {fs}: {pings} pings");
+                assert!(filtered, "fs {fs}: the front end filtered a window");
+                if chunk == 1 {
+                    // Frame by frame the buffer is seen at a window's
+                    // completion: the front end's delay either side of
+                    // the window's region, more than the old check held.
+                    assert!(max_raw as i64 > old_raw_need, "fs {fs}: {max_raw}");
+                }
+            }
+        }
+    }
+}

@@ -337,6 +337,10 @@ pub(crate) struct Region<'a> {
     /// computed by the first fit with the nuisance, reused by the others
     /// (a refinement solves dozens of delays on one region).
     pub nuisance: OnceCell<NuisanceGram>,
+    /// The factored nuisance block of `y.len()` unit-weight samples, shared
+    /// by every region of that length ([`UnitGram`]), when the caller keeps
+    /// one.
+    pub unit: Option<&'a UnitGram>,
 }
 
 impl<'a> Region<'a> {
@@ -367,7 +371,17 @@ impl<'a> Region<'a> {
             cn,
             trend: None,
             nuisance: OnceCell::new(),
+            unit: None,
         }
+    }
+
+    /// With the shared unit-weight nuisance block of regions of this length
+    /// (computed at its first use); one of another length is ignored.
+    pub fn with_unit_gram(mut self, unit: &'a UnitGram) -> Region<'a> {
+        if unit.len == self.y.len() {
+            self.unit = Some(unit);
+        }
+        self
     }
 
     /// With the nuisance basis tabulated (`table[m] = trend(m, y.len())`,
@@ -390,35 +404,44 @@ impl<'a> Region<'a> {
 
     fn nuisance(&self) -> &NuisanceGram {
         self.nuisance.get_or_init(|| {
-            let mut n = NuisanceGram {
-                g: [[0.0; TREND_TERMS]; TREND_TERMS],
-                r: [0.0; TREND_TERMS],
-                yy: 0.0,
-                wsum: 0.0,
-                l: [[0.0; TREND_TERMS]; TREND_TERMS],
-                z: [0.0; TREND_TERMS],
-                diag_max: 0.0,
-                pivot_min: f64::INFINITY,
-            };
-            let len = self.y.len();
-            for m in 0..len {
-                let w = self.w[m];
-                if w == 0.0 {
-                    continue;
-                }
-                let t = self.trend_at(m);
-                let y = self.y[m];
-                n.yy += w * y * y;
-                n.wsum += w;
-                for i in 0..TREND_TERMS {
-                    let wt = w * t[i];
-                    n.r[i] += wt * y;
-                    for j in 0..=i {
-                        n.g[i][j] += wt * t[j];
-                    }
-                }
+            NuisanceGram::of_samples(self.y, self.w, &|m| self.trend_at(m), self.unit)
+        })
+    }
+}
+
+/// The nuisance block of `len` samples of weight 1 and its Cholesky factor,
+/// which depend on the region's length alone: computed once for all the
+/// fits of regions of that length (at the first one that needs it) instead
+/// of once per region. Its sums are those [`Region`]'s own loop makes with
+/// `w = 1` (`1·t = t` exactly, in the same order), so every fit gets the
+/// same bits.
+#[derive(Debug)]
+pub(crate) struct UnitGram {
+    len: usize,
+    gram: OnceCell<NuisanceGram>,
+}
+
+impl UnitGram {
+    /// For regions of `len` samples.
+    pub fn new(len: usize) -> UnitGram {
+        UnitGram {
+            len,
+            gram: OnceCell::new(),
+        }
+    }
+
+    /// The factored block (`r`, `yy`, `wsum`, `z` zero), computed from the
+    /// nuisance basis `trend(m)` at its first use.
+    fn gram(&self, trend: &impl Fn(usize) -> [f64; TREND_TERMS]) -> NuisanceGram {
+        *self.gram.get_or_init(|| {
+            let mut n = NuisanceGram::EMPTY;
+            for m in 0..self.len {
+                n.add_block(1.0, &trend(m));
             }
             n.factor();
+            // `factor` solved for a zero right-hand side: leave `z` to
+            // `with_samples`.
+            n.z = [0.0; TREND_TERMS];
             n
         })
     }
@@ -448,6 +471,86 @@ pub(crate) struct NuisanceGram {
 }
 
 impl NuisanceGram {
+    /// No samples yet, not factored.
+    const EMPTY: NuisanceGram = NuisanceGram {
+        g: [[0.0; TREND_TERMS]; TREND_TERMS],
+        r: [0.0; TREND_TERMS],
+        yy: 0.0,
+        wsum: 0.0,
+        l: [[0.0; TREND_TERMS]; TREND_TERMS],
+        z: [0.0; TREND_TERMS],
+        diag_max: 0.0,
+        pivot_min: f64::INFINITY,
+    };
+
+    /// The factored nuisance block of samples `y` with weights `w` and
+    /// nuisance basis `trend(m)`. With every weight 1 the block and its
+    /// factor are those of every region of this length: `unit`'s, when it
+    /// is for `y.len()` samples, and only the sums with the samples are
+    /// computed here.
+    fn of_samples(
+        y: &[f64],
+        w: &[f64],
+        trend: &impl Fn(usize) -> [f64; TREND_TERMS],
+        unit: Option<&UnitGram>,
+    ) -> NuisanceGram {
+        if let Some(unit) = unit.filter(|u| u.len == y.len()) {
+            if w.iter().all(|&w| w == 1.0) {
+                return unit.gram(trend).with_samples(y, trend);
+            }
+        }
+        let mut n = NuisanceGram::EMPTY;
+        for (m, (&w, &y)) in w.iter().zip(y).enumerate() {
+            if w == 0.0 {
+                continue;
+            }
+            let t = trend(m);
+            n.add_sample(w, &t, y);
+            n.add_block(w, &t);
+        }
+        n.factor();
+        n
+    }
+
+    /// A factored unit-weight block ([`UnitGram`]) with the sums of the
+    /// samples `y` added: the right-hand side, `|y|²` and the weight sum
+    /// as [`Region`]'s loop makes them with `w = 1`, and `z` as `factor`
+    /// solves it (left 0 where the factorisation failed, as `factor`
+    /// leaves it).
+    fn with_samples(mut self, y: &[f64], trend: &impl Fn(usize) -> [f64; TREND_TERMS]) -> Self {
+        for (m, &y) in y.iter().enumerate() {
+            self.add_sample(1.0, &trend(m), y);
+        }
+        if self.pivot_min > 0.0 {
+            self.z = self.forward(&self.r);
+        }
+        self
+    }
+
+    /// One sample's terms of the right-hand side, `|y|²` and the weight
+    /// sum: sample `y` of weight `w` and nuisance basis `t`.
+    #[inline(always)]
+    fn add_sample(&mut self, w: f64, t: &[f64; TREND_TERMS], y: f64) {
+        self.yy += w * y * y;
+        self.wsum += w;
+        for i in 0..TREND_TERMS {
+            let wt = w * t[i];
+            self.r[i] += wt * y;
+        }
+    }
+
+    /// One sample's terms of the block (lower triangle): weight `w`,
+    /// nuisance basis `t`.
+    #[inline(always)]
+    fn add_block(&mut self, w: f64, t: &[f64; TREND_TERMS]) {
+        for i in 0..TREND_TERMS {
+            let wt = w * t[i];
+            for j in 0..=i {
+                self.g[i][j] += wt * t[j];
+            }
+        }
+    }
+
     /// Factors `g` (lower Cholesky) and solves `L z = r`.
     fn factor(&mut self) {
         let k = TREND_TERMS;
@@ -470,17 +573,11 @@ impl NuisanceGram {
                 }
             }
         }
-        for i in 0..k {
-            let mut s = self.r[i];
-            for p in 0..i {
-                s -= self.l[i][p] * self.z[p];
-            }
-            self.z[i] = s / self.l[i][i];
-        }
+        self.z = self.forward(&self.r);
     }
 
-    /// `L⁻¹ c` (forward substitution).
-    #[inline]
+    /// `L⁻¹ c` (forward substitution): `z` of `factor`, and the reference
+    /// of [`NuisanceGram::forward_columns`].
     fn forward(&self, c: &[f64; TREND_TERMS]) -> [f64; TREND_TERMS] {
         let mut z = [0.0f64; TREND_TERMS];
         for i in 0..TREND_TERMS {
@@ -489,6 +586,29 @@ impl NuisanceGram {
                 s -= self.l[i][p] * z[p];
             }
             z[i] = s / self.l[i][i];
+        }
+        z
+    }
+
+    /// `L⁻¹ c_k` (forward substitution) of the first `N` columns of `c` (the
+    /// others 0), computed in lockstep: each column gets the same
+    /// operations in the same order (so the same bits), and the divisions
+    /// of different columns, independent, overlap instead of forming one
+    /// chain per column after another.
+    #[inline(always)]
+    fn forward_columns<const N: usize>(
+        &self,
+        c: &[[f64; TREND_TERMS]; 4],
+    ) -> [[f64; TREND_TERMS]; 4] {
+        let mut z = [[0.0f64; TREND_TERMS]; 4];
+        for i in 0..TREND_TERMS {
+            for k in 0..N {
+                let mut s = c[k][i];
+                for p in 0..i {
+                    s -= self.l[i][p] * z[k][p];
+                }
+                z[k][i] = s / self.l[i][i];
+            }
         }
         z
     }
@@ -848,15 +968,34 @@ fn support(model: &PulseModel, reg: &Region, taus: &[f64]) -> (usize, usize) {
 /// positive definite (a pivot below `1e-10` of its largest diagonal entry,
 /// the rule of [`solve_normal`]).
 fn solve_schur(s: &PathSums, np: usize, nu: &NuisanceGram) -> Option<[f64; MAX_BASIS]> {
+    // The path count as a constant (the loops over it unrolled; the same
+    // operations in the same order).
+    match np {
+        0 => solve_schur_n::<0>(s, nu),
+        1 => solve_schur_n::<1>(s, nu),
+        2 => solve_schur_n::<2>(s, nu),
+        3 => solve_schur_n::<3>(s, nu),
+        _ => solve_schur_n::<4>(s, nu),
+    }
+}
+
+/// [`solve_schur`] for `NP` path unknowns.
+#[inline(always)]
+fn solve_schur_n<const NP: usize>(s: &PathSums, nu: &NuisanceGram) -> Option<[f64; MAX_BASIS]> {
+    let np = NP;
     let scale = (0..np).map(|i| s.a[i][i]).fold(nu.diag_max, f64::max);
     let positive = scale > 0.0 && scale.is_finite() && nu.pivot_min > scale * 1e-10;
     if !positive {
         return None;
     }
-    let mut zc = [[0.0f64; TREND_TERMS]; 4];
-    for i in 0..np {
-        zc[i] = nu.forward(&s.c[i]);
-    }
+    // `L⁻¹ c_i` of every path column, the columns in lockstep.
+    let zc = match np {
+        0 => [[0.0f64; TREND_TERMS]; 4],
+        1 => nu.forward_columns::<1>(&s.c),
+        2 => nu.forward_columns::<2>(&s.c),
+        3 => nu.forward_columns::<3>(&s.c),
+        _ => nu.forward_columns::<4>(&s.c),
+    };
     let dot = |a: &[f64; TREND_TERMS], b: &[f64; TREND_TERMS]| {
         let mut acc = 0.0;
         for t in 0..TREND_TERMS {
@@ -1119,6 +1258,7 @@ pub(crate) fn solve_normal(
 /// `None` where a pivot is at or below `1e-10 · scale` (not numerically
 /// positive definite). Entries of `x` from `k` on are 0. The one
 /// factorisation behind [`solve_normal`] and `solve_schur`.
+#[inline(always)]
 fn cholesky_solve<const N: usize>(
     g: &[[f64; N]; N],
     r: &[f64; N],
@@ -1195,7 +1335,9 @@ pub(crate) struct GridNuisance {
 impl GridNuisance {
     /// From the nuisance block `tt` (lower triangle), its right-hand side
     /// `ty` and the data energy `yy`; `None` when the block is not
-    /// positive definite (then no pair solves either).
+    /// positive definite. The tests' reference grids build their sums
+    /// themselves; the grid uses [`GridNuisance::of_samples`].
+    #[cfg(test)]
     pub fn new(
         tt: &[[f64; TREND_TERMS]; TREND_TERMS],
         ty: &[f64; TREND_TERMS],
@@ -1218,17 +1360,35 @@ impl GridNuisance {
         })
     }
 
+    /// The grid's nuisance of the region's samples `y`, weights `w` and
+    /// nuisance basis `trend(m)` (the block `unit`'s when every weight is 1
+    /// and `unit` is for `y.len()` samples: the same sums as `Region`'s),
+    /// and the region's weight sum; `None` when the block is not positive
+    /// definite (then no pair solves either).
+    pub fn of_samples(
+        y: &[f64],
+        w: &[f64],
+        trend: &impl Fn(usize) -> [f64; TREND_TERMS],
+        unit: Option<&UnitGram>,
+    ) -> (Option<GridNuisance>, f64) {
+        let nu = NuisanceGram::of_samples(y, w, trend, unit);
+        let grid = (nu.pivot_min > 0.0).then_some(GridNuisance {
+            scale: nu.diag_max,
+            nu,
+        });
+        (grid, nu.wsum)
+    }
+
     /// Projects one start's sums in place: `Σu·T`, `Σv·T` become
     /// `z_u = L⁻¹ Σu·T`, `z_v = L⁻¹ Σv·T`; its own block becomes the Schur
     /// complement (`Σu² − z_u·z_u`, …) and its right-hand side the reduced
     /// one (`Σuy − z_u·z`, …).
     pub fn project(&mut self, p: &mut StartSums) {
         self.scale = self.scale.max(p[0]).max(p[2]);
-        let mut cu = [0.0f64; TREND_TERMS];
-        let mut cv = [0.0f64; TREND_TERMS];
-        cu.copy_from_slice(&p[5..5 + TREND_TERMS]);
-        cv.copy_from_slice(&p[5 + TREND_TERMS..5 + 2 * TREND_TERMS]);
-        let (zu, zv) = (self.nu.forward(&cu), self.nu.forward(&cv));
+        let mut c = [[0.0f64; TREND_TERMS]; 4];
+        c[0].copy_from_slice(&p[5..5 + TREND_TERMS]);
+        c[1].copy_from_slice(&p[5 + TREND_TERMS..5 + 2 * TREND_TERMS]);
+        let [zu, zv, _, _] = self.nu.forward_columns::<2>(&c);
         let z = &self.nu.z;
         let dot = |a: &[f64; TREND_TERMS], b: &[f64; TREND_TERMS]| {
             let mut acc = 0.0;
@@ -1333,39 +1493,36 @@ impl GridNuisance {
         sc[3][3] = p2[2];
         let rr = [p1[3], p1[4], p2[3], p2[4]];
         let tiny = row.tiny;
-        let mut l = row.l;
-        for i in 2..4 {
-            for j in 0..=i {
-                let mut v = sc[i][j];
-                for p in 0..j {
-                    v -= l[i][p] * l[j][p];
-                }
-                if i == j {
-                    if v.is_nan() || v <= tiny {
-                        return None;
-                    }
-                    l[i][i] = v.sqrt();
-                } else {
-                    l[i][j] = v / l[j][j];
-                }
-            }
+        // Rows 2 and 3 of the Cholesky factor, the forward and the back
+        // solve, written out: the operations of the loops over `i`, `j`,
+        // `p` (`v = s_ij − Σ_p l_ip·l_jp` in order of `p`, then a division
+        // by `l_jj` or a square root) in the same order, so the same bits,
+        // in straight-line code (the loops compiled to a chain of
+        // dependent divisions through memory).
+        let (l00, l10, l11) = (row.l[0][0], row.l[1][0], row.l[1][1]);
+        let l20 = sc[2][0] / l00;
+        let l21 = (sc[2][1] - l20 * l10) / l11;
+        let v22 = sc[2][2] - l20 * l20 - l21 * l21;
+        if v22.is_nan() || v22 <= tiny {
+            return None;
         }
-        let mut zp = row.zp;
-        for i in 2..4 {
-            let mut v = rr[i];
-            for p in 0..i {
-                v -= l[i][p] * zp[p];
-            }
-            zp[i] = v / l[i][i];
+        let l22 = v22.sqrt();
+        let l30 = sc[3][0] / l00;
+        let l31 = (sc[3][1] - l30 * l10) / l11;
+        let l32 = (sc[3][2] - l30 * l20 - l31 * l21) / l22;
+        let v33 = sc[3][3] - l30 * l30 - l31 * l31 - l32 * l32;
+        if v33.is_nan() || v33 <= tiny {
+            return None;
         }
-        let mut x = [0.0f64; 4];
-        for i in (0..4).rev() {
-            let mut v = zp[i];
-            for p in i + 1..4 {
-                v -= l[p][i] * x[p];
-            }
-            x[i] = v / l[i][i];
-        }
+        let l33 = v33.sqrt();
+        let (zp0, zp1) = (row.zp[0], row.zp[1]);
+        let zp2 = (rr[2] - l20 * zp0 - l21 * zp1) / l22;
+        let zp3 = (rr[3] - l30 * zp0 - l31 * zp1 - l32 * zp2) / l33;
+        let x3 = zp3 / l33;
+        let x2 = (zp2 - l32 * x3) / l22;
+        let x1 = (zp1 - l21 * x2 - l31 * x3) / l11;
+        let x0 = (zp0 - l10 * x1 - l20 * x2 - l30 * x3) / l00;
+        let x = [x0, x1, x2, x3];
         // Explained energy rᵀG⁻¹r = |z|² + r'ᵀS⁻¹r'.
         let explained = row.zz + (0..4).map(|i| x[i] * rr[i]).sum::<f64>();
         Some(((self.nu.yy - explained).max(0.0), x[0] * x[0] + x[1] * x[1]))
@@ -1969,6 +2126,85 @@ mod tests {
                         assert!((f.coef[i] - o.coef[i]).abs() <= 1e-7, "{what}");
                     }
                 }
+            }
+        }
+    }
+
+    /// Every number of a nuisance block, as bits.
+    fn gram_bits(n: &NuisanceGram) -> Vec<u64> {
+        let mut v: Vec<f64> = n.g.iter().flatten().copied().collect();
+        v.extend(n.l.iter().flatten());
+        v.extend(n.r.iter().chain(&n.z));
+        v.extend([n.yy, n.wsum, n.diag_max, n.pivot_min]);
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn shared_unit_gram_is_the_regions_own_block_bit_for_bit() {
+        use crate::rng::Rng;
+        let mut rng = Rng::new(41);
+        // 5 samples: the 8-term block is singular (the factor fails).
+        for len in [5usize, 40, 151] {
+            let tab: Vec<_> = (0..len).map(|m| trend(m, len)).collect();
+            let (sn, cn) = (vec![0.0; len], vec![0.0; len]);
+            let unit = UnitGram::new(len);
+            for trial in 0..4 {
+                let y: Vec<f64> = (0..len).map(|_| rng.gaussian()).collect();
+                let mut w = vec![1.0; len];
+                // A masked sample: the region's own loop serves.
+                if trial == 3 {
+                    w[len / 2] = 0.0;
+                }
+                let own = Region::new(&y, &w, 0.0, &sn, &cn).with_trend(&tab);
+                let shared = Region::new(&y, &w, 0.0, &sn, &cn)
+                    .with_trend(&tab)
+                    .with_unit_gram(&unit);
+                assert!(shared.unit.is_some());
+                assert_eq!(
+                    gram_bits(own.nuisance()),
+                    gram_bits(shared.nuisance()),
+                    "len {len} trial {trial}"
+                );
+            }
+            assert!(unit.gram.get().is_some(), "len {len}");
+            // One of another length is not used.
+            let other = UnitGram::new(len + 1);
+            let y = vec![0.5; len];
+            let w = vec![1.0; len];
+            let r = Region::new(&y, &w, 0.0, &sn, &cn).with_unit_gram(&other);
+            assert!(r.unit.is_none());
+        }
+    }
+
+    #[test]
+    fn lockstep_forward_solves_are_one_column_at_a_time_bit_for_bit() {
+        use crate::rng::Rng;
+        let mut rng = Rng::new(7);
+        let len = 90;
+        let tab: Vec<_> = (0..len).map(|m| trend(m, len)).collect();
+        let (y, w) = (vec![0.0; len], vec![1.0; len]);
+        let (sn, cn) = (vec![0.0; len], vec![0.0; len]);
+        let reg = Region::new(&y, &w, 0.0, &sn, &cn).with_trend(&tab);
+        let nu = reg.nuisance();
+        assert!(nu.pivot_min > 0.0);
+        for _ in 0..20 {
+            let mut c = [[0.0f64; TREND_TERMS]; 4];
+            for col in c.iter_mut() {
+                for v in col.iter_mut() {
+                    *v = 10.0 * rng.gaussian();
+                }
+            }
+            let bits = |z: &[f64; TREND_TERMS]| z.map(f64::to_bits);
+            let z4 = nu.forward_columns::<4>(&c);
+            let z2 = nu.forward_columns::<2>(&c);
+            for k in 0..4 {
+                assert_eq!(bits(&z4[k]), bits(&nu.forward(&c[k])));
+                let two = if k < 2 {
+                    nu.forward(&c[k])
+                } else {
+                    [0.0; TREND_TERMS]
+                };
+                assert_eq!(bits(&z2[k]), bits(&two));
             }
         }
     }

@@ -94,6 +94,39 @@ mod tests {
     use super::*;
     use crate::rng::Rng;
 
+    /// The derivation of `config::onset_threshold_db_for`: energy over the
+    /// noise mean 2σ² is exponential per group, and groups on the fixed
+    /// grid are independent, so noise crosses `t = ln(n/P)` somewhere in
+    /// `n` groups with probability P. Checked at P = 0.05 (the default's
+    /// 1e-4 would need 10⁶ lookbacks) over 4 000 lookbacks of 150 groups,
+    /// at 40, 48 and 96 kHz: 200 expected, binomial sd 13.8.
+    #[test]
+    fn noise_crosses_the_lookback_threshold_with_the_stated_probability() {
+        let (groups, lookbacks, p) = (150usize, 4000usize, 0.05);
+        let t = (groups as f64 / p).ln();
+        for fs in [40e3, 48e3, 96e3] {
+            let g = CarrierGroups::new(10e3, fs);
+            let mut rng = Rng::new(11);
+            let mut x = vec![0f32; g.len()];
+            let crossed = (0..lookbacks)
+                .filter(|_| {
+                    let mut any = false;
+                    for _ in 0..groups {
+                        x.iter_mut().for_each(|v| *v = rng.gaussian() as f32);
+                        any |= g.energy(|i| x[i]) / 2.0 > t;
+                    }
+                    any
+                })
+                .count();
+            let expected = lookbacks as f64 * (1.0 - (1.0 - p / groups as f64).powi(groups as i32));
+            let sd = (expected * (1.0 - expected / lookbacks as f64)).sqrt();
+            assert!(
+                (crossed as f64 - expected).abs() < 4.0 * sd,
+                "fs {fs}: {crossed} lookbacks crossed, {expected:.0} expected"
+            );
+        }
+    }
+
     #[test]
     fn at_four_samples_per_period_it_is_half_the_quadrature_energy() {
         let g = CarrierGroups::new(10e3, 40e3);

@@ -623,6 +623,12 @@ pub struct ClassSummary {
     pub silent: usize,
 }
 
+/// The 95th percentile of `abs` (sorted ascending, not empty): the
+/// smallest value at or above 95 % of them (the sweep's p95).
+pub fn p95_of_sorted(abs: &[f64]) -> f64 {
+    abs[((0.95 * abs.len() as f64).ceil() as usize).clamp(1, abs.len()) - 1]
+}
+
 /// Summarises the scores of `rows` (any subset: a class, a sample rate…).
 pub fn summarize<'a>(
     rows: impl Iterator<Item = &'a (SweepScenario, ScenarioScore)>,
@@ -666,7 +672,7 @@ pub fn summarize<'a>(
         out.rmse_over_crb = (norm_sq / norm_n as f64).sqrt();
     }
     if !abs.is_empty() {
-        out.p95_m = abs[((0.95 * abs.len() as f64).ceil() as usize).clamp(1, abs.len()) - 1];
+        out.p95_m = p95_of_sorted(&abs);
         out.max_m = abs[abs.len() - 1];
     }
     out.detection = detected as f64 / expected.max(1) as f64;

@@ -473,3 +473,49 @@ fn a_hidden_surface_echo_biases_the_single_path_late() {
         .count();
     assert!(below > 0 && below < drops.len(), "{report}");
 }
+
+/// The two-path floor is a pulse energy, not a per-sample SNR
+/// (`rules::two_path_min_snr`). At 96 kHz a rectangular tone at 9 dB per
+/// sample with its inverted surface echo 0.248 ms behind (sweep seed 1,
+/// index 1933: a harbour draw at 10.5 dB whose fitted direct path came out
+/// at 9.3 dB) carries the energy of a 12.8 dB pulse at 40 kHz. With the
+/// old per-sample 10 dB floor every seed was rejected (`TwoPathSnr`, then
+/// the bottom echo 6 m later was reported): 0 of 6 found. Now 5 of 6 are
+/// found within a sample pair (seed 4: 6.9 cm late).
+#[test]
+fn a_96_khz_overlap_below_10_db_per_sample_is_found() {
+    let fs = 96_000.0;
+    let wf = Waveform::default();
+    let config = RangingConfig {
+        sample_rate_hz: fs,
+        waveform: wf,
+        ..RangingConfig::default()
+    };
+    let w = window_for(&config, 1);
+    let t0 = w.n0 as f64 + 1920.7;
+    let truth_m = 1500.0 * (t0 / fs - w.emission_s);
+    let a = amplitude(9.0);
+    let mut found = 0;
+    let mut seen = vec![];
+    for seed in 1..=6u64 {
+        let mut rng = Rng::new(seed);
+        let raw: Vec<f32> = (0..(0.45 * fs) as usize)
+            .map(|i| {
+                let x = i as f64;
+                let s = a * wf.value_at((x - t0) / fs, 0.7)
+                    - 0.9 * a * wf.value_at((x - t0 - 23.8) / fs, 0.7);
+                (s + SIGMA * rng.gaussian()) as f32
+            })
+            .collect();
+        let (got, trace) = decide_alone(&config, &raw);
+        let err = got.map(|a| a.range_m - truth_m);
+        // The rectangle's sample grid at 96 kHz: one sample is 1.6 cm.
+        if err.is_some_and(|e| e.abs() <= 0.032)
+            && trace.decided_by == Some(Hypothesis::DirectAndEcho)
+        {
+            found += 1;
+        }
+        seen.push((seed, err, trace.decided_by, trace.count(Rule::TwoPathSnr)));
+    }
+    assert!(found >= 5, "{seen:?}");
+}

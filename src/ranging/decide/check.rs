@@ -170,8 +170,13 @@ impl Decider {
     /// Masks samples of `[a, b)` inside the fitted paths whose residual
     /// exceeds k·σ + A (`outlier_sigmas` noise deviations beyond the
     /// largest misfit a path of amplitude A can leave: the whole path),
-    /// unless more than `MAX_OUTLIERS` or one in
-    /// `OUTLIER_REGION_DIVISOR_EMPIRICAL` of the region's samples are.
+    /// unless more than `MAX_OUTLIERS` are. (A further limit of a quarter
+    /// of the region's samples, not derived, was removed in session 9: it
+    /// was to keep the pulse's own misfit from being masked, which the
+    /// per-sample limit already does, a misfit beyond the whole path
+    /// being none the path can leave; the refit still passes every rule
+    /// and is `Marginal`. Both sweeps were unchanged without it,
+    /// `docs/ranging.md`.)
     pub(super) fn mask_outliers(
         &mut self,
         a: usize,
@@ -216,7 +221,7 @@ impl Decider {
                 count += 1;
             }
         }
-        if count == 0 || count > (b - a) / OUTLIER_REGION_DIVISOR_EMPIRICAL || count > idx.len() {
+        if count == 0 || count > idx.len() {
             return 0;
         }
         for &m in &idx[..count] {

@@ -105,7 +105,8 @@ impl Decider {
     /// the later one then does not bracket the start). The fit must carry
     /// the candidate's coarse energy: its paths' effective amplitude at
     /// least half `a_coarse` (a click whose samples were masked leaves
-    /// less), its direct path at least `DIRECT_SHARE_EMPIRICAL` of it.
+    /// less), its direct path at least 1/`PATHS_PEAK_MAX` of it
+    /// (`direct_carries_share`).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn two_path_from_onsets(
         &mut self,
@@ -171,7 +172,7 @@ impl Decider {
         let (sa, sb) = self.spans().single_region(ti);
         let a = (sa - base).max(0) as usize;
         let b = ((sb - base).max(0) as usize).min(self.s.y.len());
-        if b <= a + MIN_REGION_SAMPLES_EMPIRICAL {
+        if !region_holds_a_residual(b.saturating_sub(a), 1) {
             self.s.trace.reject(Rule::ShortRegion);
             return None;
         }
@@ -331,7 +332,7 @@ impl Decider {
         let (ga, gb) = self.spans().two_path_region(t1);
         let a = (ga - base).max(0) as usize;
         let b = ((gb - base).max(0) as usize).min(self.s.y.len());
-        if b <= a + MIN_REGION_SAMPLES_EMPIRICAL {
+        if !region_holds_a_residual(b.saturating_sub(a), 2) {
             return Err(self.miss(Rule::ShortRegion));
         }
         let r0 = t1 - base - a as i64;
@@ -358,7 +359,7 @@ impl Decider {
                 + self.p.trail_g as usize
                 + TWO_PATH_CUT_SLACK as usize,
         );
-        // The refinement keeps the echo at least `MIN_ECHO_DELAY_SAMPLES_EMPIRICAL`
+        // The refinement keeps the echo at least `min_echo_delay_samples`
         // behind the direct path, like the grid: two near-equal paths of
         // opposite sign a fraction of a sample apart cancel into the
         // pulse's derivative, short transients at its edges, which can
@@ -367,7 +368,7 @@ impl Decider {
             self.s.prepare_trend(b - a);
             let reg = self.s.sub_region(a, b);
             let model = &self.pulse.model;
-            let d = MIN_ECHO_DELAY_SAMPLES_EMPIRICAL;
+            let d = min_echo_delay_samples(model.fs);
             // The direct start within ± 1 sample of `c`, the echo held at
             // `t2`; the echo within ± 1 sample of `t2` (never beyond its
             // grid delay + 1: the region is cut there), the direct path
@@ -503,7 +504,7 @@ impl Decider {
         let (mut sw, mut swt) = (1.0, tau);
         for k in [-1.0, 1.0] {
             let t = tau + k;
-            if t < 0.0 || t + MIN_ECHO_DELAY_SAMPLES_EMPIRICAL > tau2 {
+            if t < 0.0 || t + min_echo_delay_samples(self.pulse.model.fs) > tau2 {
                 continue;
             }
             let f = lsq(&self.pulse.model, &reg, &[t, tau2], true);

@@ -48,6 +48,7 @@ mod scores;
 mod scratch;
 mod spans;
 
+pub(crate) use rules::SHAPE_Z;
 pub(crate) use spans::{Buffers, Spans, StreamMargins};
 
 use self::rules::*;
@@ -308,7 +309,10 @@ impl Decider {
                 outlier_k: d.outlier_sigmas as f64,
                 marginal_db: d.marginal_snr_db,
                 two_path: d.two_path,
-                two_path_min_snr: 10f64.powf(d.two_path_min_snr_db as f64 / 10.0),
+                two_path_min_snr: two_path_min_snr(
+                    d.two_path_min_snr_db,
+                    config.waveform.duration_s * fs,
+                ),
                 echo_guard_s: d.echo_guard_s,
                 carrier_hz: config.waveform.carrier_hz,
                 sound_speed: config.sound_speed.m_per_s(),
@@ -344,6 +348,7 @@ impl Decider {
                 seg_basis: orthonormal_trend(SEGMENT_LEN),
                 trend_tab: Vec::with_capacity(region_cap),
                 trend_len: 0,
+                unit_gram: crate::ranging::fit::UnitGram::new(0),
                 clipped: 0,
                 trace: Trace::default(),
                 grid_sums: Vec::with_capacity(buffers.grid_cap as usize),

@@ -4,6 +4,8 @@
 //! and a comment saying what it does (`docs/ranging.md`, "Decision
 //! chain", lists them all).
 
+use crate::ranging::fit::TREND_TERMS;
+
 /// Coarse outputs sampled for the noise median, at most. In noise the
 /// coarse power is exponential with mean μ; the median of n samples has a
 /// relative standard deviation of 1/(√n·ln 2): 9 % (0.4 dB on the
@@ -29,16 +31,34 @@ pub(super) const BURST_S: f64 = 1e-4;
 /// length (≤ 10 % in 0.1 ms of a 1 ms pulse), each edge of a
 /// near-cancelling pair holds at most ½ of what the pair explains, a
 /// click's fit holds all of it in one stretch up to the noise. The value
-/// inside that interval is not derived.
+/// inside that interval is not derived. (Session 9, by arithmetic: a
+/// rectangular pair, echo −g at d samples, pulse L samples, puts at most
+/// 1/(1 + g² + (1−g)²(L−d)/d) of its model energy in one edge, ≤ 0.53 at
+/// L = 40 for d = 2–4 and any g ≤ 1; a derived threshold needs that
+/// share's spread under noise at the two-path SNR floor, and the clicks'
+/// on the other side: a Monte Carlo not done.)
 pub(super) const MAX_BURST_SHARE_EMPIRICAL: f64 = 0.8;
 /// Capacity of the per-sample ring over `BURST_S`, samples: `BURST_S·fs`
 /// up to 640 kHz (beyond, the stretch is capped at 64 samples).
 pub(super) const BURST_RING: usize = 64;
-/// Shortest echo delay of the two-path model, samples (grid and
-/// refinement): two near-equal paths of opposite sign closer than this
-/// cancel into the pulse's derivative, short transients at its edges
-/// that can fit a click. The value (2 rather than 1 or 3) is not derived.
-pub(super) const MIN_ECHO_DELAY_SAMPLES_EMPIRICAL: f64 = 2.0;
+/// Shortest echo delay of the two-path model, s: the shortest surface-echo
+/// delay issue 8 states (item 2: "arriving 0.05–0.6 ms after the direct
+/// path"). Two near-equal paths of opposite sign closer than that cancel
+/// into the pulse's derivative, short transients at its edges that can fit
+/// a click; the model need not cover them.
+pub(super) const MIN_ECHO_DELAY_S: f64 = 5e-5;
+
+/// [`MIN_ECHO_DELAY_S`] in whole samples at `fs` (grid and refinement):
+/// rounded down, so the stated delay itself is on the grid, and at least
+/// one sample (a delay of none is one path). 2 at 40 and 48 kHz, 4 at
+/// 96 kHz. The rate is taken 1e-3 high before rounding down: a sample
+/// clock within 1 000 ppm of its nominal rate (ten times a crystal's
+/// tolerance; `track` hands the core a drift-corrected rate, 39 996.5 Hz
+/// for the trial fixture's −87 ppm) gets the nominal rate's delay, not one
+/// sample less.
+pub(super) fn min_echo_delay_samples(fs: f64) -> f64 {
+    (MIN_ECHO_DELAY_S * fs * (1.0 + 1e-3)).floor().max(1.0)
+}
 
 /// Samples of the unit pulse beyond the coarse output's span (never read:
 /// `Coarse::naive` at lag 0 reads `span` samples; the pad only keeps a
@@ -59,8 +79,9 @@ pub(super) const IMPULSE_OVER_Q75: f64 = 4.0;
 /// ... and more than this many times the amplitude the detection implies:
 /// two paths adding in phase reach 2× it; the factor 1.5 more covers the
 /// coarse amplitude's own error at the detection threshold (13 dB: the
-/// noise moves the coarse amplitude by about 1/√(2·20) ≈ 16 % rms, so 1.5×
-/// is > 6σ of it).
+/// noise moves the coarse amplitude by about 1/√(2·20) ≈ 16 % rms, so the
+/// further 50 % is 3.2σ of it, exceeded with probability ≈ 8e-4 at the
+/// threshold and less above it; session 9 corrected "> 6σ").
 pub(super) const PATHS_PEAK_MAX: f64 = 3.0;
 
 /// Shape tolerance (share of the fitted energy) when the fit region holds
@@ -93,17 +114,6 @@ pub(super) const MAX_ONSET_TRIES: usize = 4;
 /// model fits poorly, keeps less.
 pub(super) const FIT_COARSE_SHARE: f64 = 0.5;
 
-/// Least share of the coarse detection's amplitude the direct path of an
-/// accepted two-path fit carries. An echo of a near-cancelling pair carries
-/// at most the direct path's amplitude (|reflection coefficient| ≤ 1, and
-/// its longer path is weaker), and where they overlap the pair's sum is at
-/// most twice the direct path: a coarse peak that is ≥ 5× the direct path
-/// is something else (a click or burst the "direct path" only touches).
-/// The factor 2 is physical; the further 2.5 (for the coarse peak's noise
-/// and the matched filter's mismatch to the sum, giving 1/5) is not
-/// derived.
-pub(super) const DIRECT_SHARE_EMPIRICAL: f64 = 0.2;
-
 /// Residual margin, in units of σ², within which two-path grid pairs count
 /// as tied: a likelihood ratio of e^-4.5, the 3σ interval of one parameter
 /// (Δχ² = 9: two pairs differing only by noise exceed it with probability
@@ -135,10 +145,18 @@ pub(super) const LR_MARGIN: f64 = 48.0;
 /// lags are noise it competed with.
 pub(super) const SEARCH_EVIDENCE_SHARE: f64 = 0.5;
 
-/// Samples a region cut by the loaded region's edges must exceed to be
-/// fitted at all (an early exit: a region of a few samples holds no pulse
-/// to test). Not derived.
-pub(super) const MIN_REGION_SAMPLES_EMPIRICAL: usize = 4;
+/// Rule "a residual to test": a least-squares fit of `paths` paths (two
+/// coefficients each, the carrier's quadratures) and the `TREND_TERMS`
+/// nuisance terms over `samples` samples leaves `samples − (2·paths +
+/// TREND_TERMS)` degrees of freedom. With none left it passes through every
+/// sample (noise or pulse alike: residual 0), so no rule on the residual
+/// can test it; a region cut by the loaded region's edges to that many
+/// samples or fewer is not fitted (`Rule::ShortRegion`). (Replaces a bare
+/// 4-sample floor; `fit::lsq` clamps `dof` to ≥ 1, which would otherwise
+/// pass a zero residual.)
+pub(super) fn region_holds_a_residual(samples: usize, paths: usize) -> bool {
+    samples > 2 * paths + TREND_TERMS
+}
 
 /// Segments of a single path's pulse whose complex amplitudes the quarter
 /// test compares (χ²(2·QUARTERS) under a true pulse). A quarter of a 1 ms
@@ -151,21 +169,15 @@ pub(super) const QUARTERS: usize = 4;
 /// 192 kHz; 64 covers three of them at the highest rate.
 pub(super) const MAX_OUTLIERS: usize = 64;
 
-/// Most of a fit region's samples the outlier refit may leave out (1 in
-/// `OUTLIER_REGION_DIVISOR`): beyond it the "outliers" are the pulse's
-/// own misfit, not impulses. Not derived.
-pub(super) const OUTLIER_REGION_DIVISOR_EMPIRICAL: usize = 4;
-
-/// Least samples (unmasked) over which the impulse mask's 75th percentile
-/// is taken: with fewer the percentile is one of the few largest samples
-/// (a pulse's peak). Not derived.
-pub(super) const MIN_PERCENTILE_SAMPLES_EMPIRICAL: usize = 8;
-
 /// Least SNR (linear, `A²/2σ²` per sample) of the direct path an earlier
 /// onset must carry: 6 dB, the lowest SNR the ranging goals cover (issue
 /// 8: "from 6 dB up"); the onset group's own threshold is a false-alarm
 /// probability (`onset_threshold_db`), this is the specification's floor,
-/// not a derivation.
+/// not a derivation. (Session 9: needed, without it harbour false fixes
+/// rise on both sweeps, 155 → 170 on seed 1; a noise quantile is no
+/// substitute, a noise-only fit over L samples having A²/2σ² ~ χ²(2)/L,
+/// 1e-4 quantile 0.46 at L = 40: it keeps out clicks with real energy,
+/// and a derivation needs the onset fit's SNR under the click model.)
 pub(super) const ONSET_MIN_SNR_EMPIRICAL: f64 = 4.0;
 
 /// Groups (carrier periods) before the accepted arrival at which the
@@ -177,7 +189,13 @@ pub(super) const ONSET_STOP_GROUPS: f64 = 2.0;
 /// A two-path fit that replaces an accepted single path may put the
 /// direct start at most this many samples after the single path's (the
 /// echo explains the misfit behind it; a direct start moved later is the
-/// echo taken for the direct path). The value is not derived.
+/// echo taken for the direct path). The value is not derived. (Session 9:
+/// needed, without it seed 1's p95 rises 2.2 % in shallow stated water;
+/// tying it to the refinement reach assumed a single path never starts
+/// before the direct path, false noise-free: an in-phase echo 2 samples
+/// behind puts the best single path 2.3 samples early, 6 for a Q 8
+/// resonator. A derivation needs the spread of the two-path minus
+/// single-path start under a true pair at the two-path SNR floor.)
 pub(super) const TWO_PATH_MAX_LATER_EMPIRICAL: f64 = 1.0;
 
 /// Samples either side of an accepted single path over which the best
@@ -195,7 +213,10 @@ pub(super) const MAX_LOG_WEIGHT: f64 = 40.0;
 /// Power floor of a matched-filter lobe, as a share of its local maximum:
 /// the lobe of a candidate is followed while the power stays above it
 /// (−3 dB, the lobe's half-power points); a dip below it separates two
-/// arrivals. Not derived from a probability.
+/// arrivals. Not derived from a probability. (A derivation: the share
+/// below which one pulse's coarse power at the 13 dB threshold dips within
+/// half a pulse of its top with probability 1e-4, per envelope; not
+/// computed in session 9.)
 pub(super) const LOBE_FLOOR_SHARE_EMPIRICAL: f32 = 0.5;
 
 /// Numerical floors (never decision thresholds): a Gram determinant below
@@ -216,7 +237,7 @@ pub(super) const TOL_FLOOR: f64 = 1e-6;
 /// Standard-normal quantile of the shape checks' false-rejection rate
 /// (1e-4 per check: a true pulse fails one of the three noise tests about
 /// once in 3 000 fits).
-pub(super) const SHAPE_Z: f64 = 3.719;
+pub(crate) const SHAPE_Z: f64 = 3.719;
 
 /// Upper `SHAPE_Z` quantile of a χ² with `n` degrees of freedom
 /// (Wilson–Hilferty; within 1.5 % for n ≥ 3). A residual of `n` noise
@@ -305,10 +326,19 @@ pub(super) fn carries_coarse_peak(eff: f64, a_coarse: f64) -> bool {
 }
 
 /// Rule "the direct path carries its share": the direct path of a
-/// two-path fit is at least `DIRECT_SHARE_EMPIRICAL` of the coarse
-/// amplitude (see there).
+/// two-path fit is at least 1/`PATHS_PEAK_MAX` of the coarse amplitude
+/// `a_coarse`. The bound `PATHS_PEAK_MAX` puts on a sample, read the other
+/// way: an echo carries at most the direct path's amplitude
+/// (|reflection coefficient| ≤ 1, and its longer path is weaker), so the
+/// matched filter of the pair, at any lag, is at most twice the direct
+/// path's (noise-free; `direct_share_bound_is_twice_the_direct_path`), and
+/// the coarse amplitude's own error at the 13 dB threshold adds the factor
+/// 1.5. A coarse peak more than 3× the direct path is something else (a
+/// click or burst the "direct path" only touches). (Replaces a share of
+/// 0.2, whose factor 2.5 beyond the physical 2 was not derived; session 9
+/// sweeps: unchanged within the accuracy rule, `docs/ranging.md`.)
 pub(super) fn direct_carries_share(direct: f64, a_coarse: f64) -> bool {
-    direct >= DIRECT_SHARE_EMPIRICAL * a_coarse
+    direct * PATHS_PEAK_MAX >= a_coarse
 }
 
 /// Rule "evidence": a fit of amplitude `amp` over a pulse of `len`
@@ -320,10 +350,28 @@ pub(super) fn explains_threshold(amp: f64, sigma2: f64, len: f64, share: f64, ra
     snr * len / 2.0 >= share * ratio
 }
 
+/// Samples of the pulse at which `two_path_min_snr_db` is stated: the
+/// default 1 ms drive at 40 kHz.
+pub(super) const TWO_PATH_REFERENCE_SAMPLES: f64 = 40.0;
+
+/// The per-sample SNR floor (linear) of "strong enough for two paths" for
+/// a drive of `pulse_samples` samples: the floor `min_snr_db` holds for
+/// [`TWO_PATH_REFERENCE_SAMPLES`], and elsewhere the same pulse energy
+/// `E/σ² = SNR·N`. What tells a true overlap from a burst fitted as one is
+/// the energy of the edge a burst lacks over the noise, not the SNR per
+/// sample: at 96 kHz a 10 dB pulse carries 2.4 times the energy it
+/// carries at 40 kHz (a per-sample floor rejected true overlaps at 96 kHz
+/// that the residual test resolves: sweep seed 1, index 1933, 9.3 dB).
+pub(super) fn two_path_min_snr(min_snr_db: f32, pulse_samples: f64) -> f64 {
+    10f64.powf(min_snr_db as f64 / 10.0) * TWO_PATH_REFERENCE_SAMPLES
+        / pulse_samples.max(DENOM_FLOOR)
+}
+
 /// Rule "strong enough for two paths": the direct path's SNR
-/// (`A²/2σ²`) reaches `min_snr` (`two_path_min_snr_db`): below it a short
-/// burst (a direct path and a near-cancelling "echo" one burst-length
-/// later) fits about as well as a true overlap.
+/// (`A²/2σ²`) reaches `min_snr` ([`two_path_min_snr`] of
+/// `two_path_min_snr_db`): below it a short burst (a direct path and a
+/// near-cancelling "echo" one burst-length later) fits about as well as a
+/// true overlap.
 pub(super) fn two_path_strong_enough(direct: f64, sigma2: f64, min_snr: f64) -> bool {
     direct * direct / (2.0 * sigma2) >= min_snr
 }
@@ -374,8 +422,8 @@ pub(super) fn earliest_arrival_s(
 pub(crate) enum Rule {
     /// The fit did not solve (singular, or a non-finite residual).
     NotFinite,
-    /// The region, cut to the loaded samples, is too short to fit
-    /// (`MIN_REGION_SAMPLES_EMPIRICAL`).
+    /// The region, cut to the loaded samples, leaves the fit no degree of
+    /// freedom (`region_holds_a_residual`).
     ShortRegion,
     /// "Explained down to the noise" (`residual_within_noise`).
     Residual,

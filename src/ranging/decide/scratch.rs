@@ -5,9 +5,9 @@
 
 use super::grid::GRID_SUMS;
 use super::rules::Trace;
-use super::rules::{IMPULSE_OVER_Q75, MIN_PERCENTILE_SAMPLES_EMPIRICAL, PATHS_PEAK_MAX};
+use super::rules::{IMPULSE_OVER_Q75, PATHS_PEAK_MAX};
 use super::View;
-use crate::ranging::fit::{trend, Region, TREND_TERMS};
+use crate::ranging::fit::{trend, Region, UnitGram, TREND_TERMS};
 
 /// The preallocated buffers of the decision (no call allocates: every
 /// `push`/`extend` stays within the capacity `Decider::new` gave).
@@ -32,6 +32,8 @@ pub(crate) struct DecideScratch {
     /// region size last prepared (`prepare_trend`), shared by its fits.
     pub(super) trend_tab: Vec<[f64; TREND_TERMS]>,
     pub(super) trend_len: usize,
+    /// The unit-weight nuisance block of regions of `trend_len` samples.
+    pub(super) unit_gram: UnitGram,
     /// Clipped samples in the loaded region.
     pub(super) clipped: usize,
     /// What the current decision did (`Decider::trace`).
@@ -124,7 +126,12 @@ impl DecideScratch {
                 self.absy.push(self.y[m].abs());
             }
         }
-        if self.absy.len() < MIN_PERCENTILE_SAMPLES_EMPIRICAL {
+        // However few the samples (a percentile of three is a pulse peak),
+        // the limit below is at least `PATHS_PEAK_MAX × pulse_amp`, above
+        // every sample one or two paths of the detection's amplitude reach:
+        // no minimum count is needed to keep the pulse unmasked
+        // (`few_samples_never_mask_the_pulse`).
+        if self.absy.is_empty() {
             return 0;
         }
         // The 75th percentile (`IMPULSE_OVER_Q75`).
@@ -160,6 +167,7 @@ impl DecideScratch {
         self.trend_tab.clear();
         self.trend_tab.extend((0..len).map(|m| trend(m, len)));
         self.trend_len = len;
+        self.unit_gram = UnitGram::new(len);
     }
 
     /// The region `[a, b)` of the loaded samples; call `prepare_trend(b − a)`
@@ -174,6 +182,7 @@ impl DecideScratch {
         );
         if self.trend_len == b - a {
             reg.with_trend(&self.trend_tab)
+                .with_unit_gram(&self.unit_gram)
         } else {
             reg
         }

@@ -9,7 +9,10 @@
 /// start is searched: one lag is the decimation (the coarse peak of a
 /// noise-free pulse lies within one lag of its start), the second a
 /// margin for the noise's shift of the peak. The second lag is not
-/// derived (it is the reach the search has always had).
+/// derived (it is the reach the search has always had; a derivation needs
+/// the probability that the coarse peak of a pulse at the 13 dB threshold
+/// lies more than one lag from its start, per envelope and rate, and
+/// every margin moves with it).
 pub(super) const LAG_REACH_EMPIRICAL: i64 = 2;
 
 /// Samples the single-path delay refinement may move a start either side
@@ -34,12 +37,6 @@ pub(super) const TWO_PATH_REFINE_SAMPLES: i64 = 1;
 /// past its grid point.
 pub(super) const TWO_PATH_CUT_SLACK: i64 = 2;
 
-/// Integer starts the two-path grid's sums hold beyond
-/// [`Spans::grid_starts`]. Not derived (the grid gives up, rather than
-/// allocate, when its starts exceed the capacity; [`Spans::fits`] proves
-/// they do not).
-pub(super) const GRID_HEADROOM_EMPIRICAL: i64 = 3;
-
 /// The largest number of raw samples between two coarse lags
 /// (`Coarse::step`: 4 for the quadrature detector at fs = 4·f0, 1 for the
 /// direct one). The stream's zero padding is a multiple of it, so the
@@ -50,16 +47,6 @@ pub(crate) const COARSE_STEP_MAX: i64 = 4;
 /// window's last lag is rounded up from its last sample (< 1 lag), and
 /// the candidate scan's local-maximum test reads one lag past it.
 pub(crate) const SCAN_EXTRA_LAGS: i64 = 2;
-
-/// Headroom of the stream's raw buffer beyond the worst case
-/// [`StreamMargins`] derives, samples. Not derived: it only keeps the
-/// compaction from running on every block when the worst case is met
-/// exactly.
-pub(crate) const RAW_HEADROOM_EMPIRICAL: i64 = 64;
-
-/// Headroom of the stream's coarse buffer beyond its worst case, lags.
-/// Not derived (as [`RAW_HEADROOM_EMPIRICAL`]).
-pub(crate) const COARSE_HEADROOM_EMPIRICAL: i64 = 32;
 
 /// Samples the window's sample span may exceed `window_len·fs`: `n0` and
 /// `n1` are both rounded up from fractional sample times, each ≤ 1 sample.
@@ -183,7 +170,11 @@ impl Spans {
 
     /// Integer starts the two-path grid tabulates: direct starts
     /// `± lead_len` around its onset and echoes up to `max_delta` after the
-    /// latest.
+    /// latest. Exact, and the grid's capacity (no headroom): `double_at`
+    /// searches `r1 ∈ [max(r0 − lead_len, 0), r0 + lead_len]` and
+    /// `joint_grid` tabulates `lo1 ..= hi1 + max_delta`, at most
+    /// `2·lead_len + max_delta + 1` starts (`Buffers::grid_cap` one short
+    /// fails [`Spans::fits`], and `joint_grid` debug-asserts the count).
     pub fn grid_starts(&self) -> i64 {
         2 * self.lead_len + self.max_delta + 1
     }
@@ -207,7 +198,7 @@ impl Spans {
             pre_raw: self.pre_raw(),
             post_raw: self.post_raw(),
             region_cap: self.region_len(),
-            grid_cap: self.grid_starts() + GRID_HEADROOM_EMPIRICAL,
+            grid_cap: self.grid_starts(),
         }
     }
 
@@ -289,7 +280,12 @@ pub(crate) struct Shortfall {
     pub have: i64,
 }
 
-/// The stream buffers of `RangingCore`, built from named parts.
+/// The stream buffers of `RangingCore`, built from named parts: each
+/// capacity is the largest of the cases its compaction (`RangingCore::
+/// make_room`) can leave it in, with no headroom (`fits` checks each case;
+/// a capacity one short of one fails it, and a stream whose buffer outgrew
+/// its capacity would allocate: `tests/ranging_alloc.rs`, and
+/// `core::margin_tests` with the in-band front end filtering).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct StreamMargins {
     /// Zeros before the first sample: a window at sample 0 reads `pre_raw`
@@ -297,15 +293,20 @@ pub(crate) struct StreamMargins {
     /// reads `SCAN_EXTRA_LAGS` lags beyond the window; rounded up to
     /// `COARSE_STEP_MAX` so the coarse lag grid starts on a raw sample.
     pub pad: i64,
-    /// Raw samples the buffer holds. After compaction it keeps samples
-    /// from `min(n0 − pre_raw, next coarse lag)`: a pending window's
-    /// `pre_raw + window + post_raw`, or the samples of the next coarse
-    /// outputs (`coarse_span + step`) plus an incoming block; the sum of the
-    /// two covers either, plus `RAW_HEADROOM_EMPIRICAL`.
+    /// Raw samples the buffer holds (and the filtered region's buffer).
+    /// Compaction keeps samples from `min(n0 − pre_raw − front_delay,
+    /// next coarse lag's first sample)`, and a block never goes past the
+    /// pending window's completion (`n1 + post_raw + front_delay` frames
+    /// in), so the buffer holds at most the larger of
+    /// [`StreamMargins::window_case`] (the front end reads `front_delay`
+    /// samples either side of the window's region) and
+    /// [`StreamMargins::coarse_case`] (the next coarse output's samples,
+    /// fewer than `coarse_span`, and a block).
     pub cap_raw: i64,
-    /// Coarse outputs the buffer holds: those of the window, its post
-    /// margin, the pad, one output's span and a block, per lag, plus
-    /// `COARSE_HEADROOM_EMPIRICAL`.
+    /// Coarse outputs the buffer (and the filtered region's) holds: the
+    /// largest of a window's lags from two before its first
+    /// ([`StreamMargins::window_lags`]), a block's, and a filtered region's
+    /// ([`StreamMargins::filtered_lags`]).
     pub cap_coarse: i64,
 }
 
@@ -315,7 +316,7 @@ impl StreamMargins {
     /// `step`, blocks of `block` frames, and the in-band front end's
     /// `front_delay` (`ranging::front_end`: a window completes that many
     /// frames later, and its test and filtered region read that many
-    /// samples before it, so every buffer holds that many more).
+    /// samples either side of it).
     pub fn new(
         buffers: &Buffers,
         window_samples: i64,
@@ -324,16 +325,19 @@ impl StreamMargins {
         block: i64,
         front_delay: i64,
     ) -> StreamMargins {
-        let wspan = window_samples + WINDOW_ROUNDING;
         let before =
             buffers.pre_raw + front_delay + coarse_span + SCAN_EXTRA_LAGS * COARSE_STEP_MAX;
         let pad = (before + COARSE_STEP_MAX - 1) / COARSE_STEP_MAX * COARSE_STEP_MAX;
-        let window_case = wspan + buffers.pre_raw + buffers.post_raw;
-        let coarse_case = coarse_span + step + block;
-        let cap_raw = window_case + coarse_case + RAW_HEADROOM_EMPIRICAL + front_delay;
-        let cap_coarse = (wspan + buffers.post_raw + pad + coarse_span + block + front_delay)
-            / step
-            + COARSE_HEADROOM_EMPIRICAL;
+        let cap_raw = Self::window_case(buffers, window_samples, front_delay)
+            .max(Self::coarse_case(coarse_span, step, block));
+        let cap_coarse = Self::window_lags(buffers, window_samples, coarse_span, step, front_delay)
+            .max(Self::block_lags(step, block))
+            .max(Self::filtered_lags(
+                buffers,
+                window_samples,
+                coarse_span,
+                step,
+            ));
         StreamMargins {
             pad,
             cap_raw,
@@ -341,11 +345,55 @@ impl StreamMargins {
         }
     }
 
+    /// Raw samples from `n0 − pre_raw − front_delay` to the window's
+    /// completion at `n1 + post_raw + front_delay`.
+    pub fn window_case(buffers: &Buffers, window_samples: i64, front_delay: i64) -> i64 {
+        window_samples + WINDOW_ROUNDING + buffers.pre_raw + buffers.post_raw + 2 * front_delay
+    }
+
+    /// Raw samples from the next coarse output's first (fewer than
+    /// `coarse_span` before the last sample in) to the end of a block.
+    pub fn coarse_case(coarse_span: i64, step: i64, block: i64) -> i64 {
+        coarse_span + step + block
+    }
+
+    /// Coarse lags from two before the window's first (`⌈n0/step⌉ − 2`,
+    /// what compaction keeps) to the last whose samples are in at the
+    /// window's completion (`⌊(n1 + post_raw + front_delay −
+    /// coarse_span)/step⌋`), counted with the window's span rounded up.
+    pub fn window_lags(
+        buffers: &Buffers,
+        window_samples: i64,
+        coarse_span: i64,
+        step: i64,
+        front_delay: i64,
+    ) -> i64 {
+        let wspan = window_samples + WINDOW_ROUNDING;
+        (wspan + buffers.post_raw + front_delay - coarse_span).max(0) / step + 3
+    }
+
+    /// Coarse lags one block completes (`⌈block/step⌉`, ≤ `block/step + 1`).
+    pub fn block_lags(step: i64, block: i64) -> i64 {
+        block / step + 1
+    }
+
+    /// Coarse lags of a filtered region `[n0 − pre_raw, n1 + post_raw)`:
+    /// `⌈a/step⌉ ..= ⌊(b − coarse_span)/step⌋`.
+    pub fn filtered_lags(
+        buffers: &Buffers,
+        window_samples: i64,
+        coarse_span: i64,
+        step: i64,
+    ) -> i64 {
+        let len = window_samples + WINDOW_ROUNDING + buffers.pre_raw + buffers.post_raw;
+        (len - coarse_span).max(0) / step + 1
+    }
+
     /// Whether these margins hold what the stream needs for `buffers`
     /// (the derivations of [`StreamMargins`]'s fields): the pad at least
-    /// `pre_raw` and a whole number of lags; the raw buffer at least the
-    /// larger of its two cases; the coarse buffer at least a window's lags
-    /// from two before it to its post margin, and a block's.
+    /// `pre_raw + front_delay` and a whole number of lags; the raw buffer
+    /// at least each of its two cases; the coarse buffer at least each of
+    /// its three.
     pub fn fits(
         &self,
         buffers: &Buffers,
@@ -362,24 +410,35 @@ impl StreamMargins {
                 Err(Shortfall { what, needed, have })
             }
         };
-        let wspan = window_samples + WINDOW_ROUNDING;
         need(
             "pad before the first sample",
             buffers.pre_raw + front_delay,
             self.pad,
         )?;
         need("pad a whole number of lags", self.pad % step, 0)?;
-        let window_case = wspan + buffers.pre_raw + buffers.post_raw;
-        let coarse_case = coarse_span + step + block;
         need(
-            "raw buffer",
-            window_case.max(coarse_case) + front_delay,
+            "raw buffer (window)",
+            Self::window_case(buffers, window_samples, front_delay),
             self.cap_raw,
         )?;
-        let window_lags = (wspan + buffers.post_raw + front_delay) / step + 3;
         need(
-            "coarse buffer",
-            window_lags.max(block / step + 1),
+            "raw buffer (coarse)",
+            Self::coarse_case(coarse_span, step, block),
+            self.cap_raw,
+        )?;
+        need(
+            "coarse buffer (window)",
+            Self::window_lags(buffers, window_samples, coarse_span, step, front_delay),
+            self.cap_coarse,
+        )?;
+        need(
+            "coarse buffer (block)",
+            Self::block_lags(step, block),
+            self.cap_coarse,
+        )?;
+        need(
+            "coarse buffer (filtered region)",
+            Self::filtered_lags(buffers, window_samples, coarse_span, step),
             self.cap_coarse,
         )
     }

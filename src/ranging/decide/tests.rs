@@ -94,8 +94,10 @@ fn widening_a_span_without_widening_the_buffers_fails_the_check() {
             matches!(e, Err("samples after the window" | "region scratch")),
             "{name}: {e:?}"
         );
+        // One more direct start either side: two starts beyond the grid's
+        // capacity (which has no headroom).
         let e = miss(Spans {
-            lead_len: sp.lead_len + 2,
+            lead_len: sp.lead_len + 1,
             ..sp
         });
         assert_eq!(e, Err("two-path grid starts"), "{name}");
@@ -113,6 +115,10 @@ fn widening_a_span_without_widening_the_buffers_fails_the_check() {
             },
             Buffers {
                 region_cap: buf.region_cap - 1,
+                ..buf
+            },
+            Buffers {
+                grid_cap: buf.grid_cap - 1,
                 ..buf
             },
         ] {
@@ -143,6 +149,35 @@ fn widening_a_span_without_widening_the_buffers_fails_the_check() {
                 .is_err(),
             "{name}"
         );
+        // With a front end (delay 9 samples, M = 4 at 40 kHz): margins one
+        // sample or lag short of `new`'s fail, and so does a raw buffer
+        // holding one delay, not two, beyond the window's region (what
+        // the check asked before session 9; `core::margin_tests` shows a
+        // stream outgrowing it).
+        let delay = 9;
+        let m = StreamMargins::new(&buf, ws, sp.coarse_span, sp.step, block, delay);
+        let fits = |m: StreamMargins| m.fits(&buf, ws, sp.coarse_span, sp.step, block, delay);
+        assert_eq!(fits(m), Ok(()), "{name}");
+        for short in
+            [
+                StreamMargins {
+                    cap_raw: m.cap_raw - 1,
+                    ..m
+                },
+                StreamMargins {
+                    cap_coarse: m.cap_coarse - 1,
+                    ..m
+                },
+                StreamMargins {
+                    cap_raw: StreamMargins::window_case(&buf, ws, 0)
+                        .max(StreamMargins::coarse_case(sp.coarse_span, sp.step, block))
+                        + delay,
+                    ..m
+                },
+            ]
+        {
+            assert!(fits(short).is_err(), "{name}: {short:?}");
+        }
     }
 }
 
@@ -290,4 +325,141 @@ fn rect_two_path_start_between_tied_intervals() {
         .double(0, 102, 1e-8, false, false, None, Mode::Search)
         .expect("two-path fit accepted");
     assert!((acc.tau - 100.0).abs() < 0.05, "{}", acc.tau);
+}
+
+#[test]
+fn a_region_of_as_many_samples_as_parameters_leaves_no_residual() {
+    // `region_holds_a_residual`: over as many samples as the fit has
+    // parameters (2 per path + the nuisance terms) a fit passes through
+    // noise exactly, so its residual tests nothing; one sample more
+    // leaves a residual of the noise's order.
+    use crate::ranging::fit::{lsq, TREND_TERMS};
+    let wf = Waveform::default().with_ramps(100e-6);
+    let mut state = 7u64;
+    let noise: Vec<f64> = (0..64)
+        .map(|_| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        })
+        .collect();
+    for paths in [1usize, 2] {
+        let k = 2 * paths + TREND_TERMS;
+        let taus: Vec<f64> = [0.4, 3.7][..paths].to_vec();
+        for (n, holds) in [(k, false), (k + 1, true), (k + 4, true)] {
+            assert_eq!(rules::region_holds_a_residual(n, paths), holds);
+            let mut d = loaded(wf, &noise[..n]);
+            d.s.prepare_trend(n);
+            let reg = d.s.sub_region(0, n);
+            let fit = lsq(&d.pulse.model, &reg, &taus, true);
+            let yy: f64 = noise[..n].iter().map(|y| y * y).sum();
+            if holds {
+                assert!(fit.rss > 1e-6 * yy, "{paths} paths, {n}: {}", fit.rss);
+            } else {
+                assert!(
+                    fit.rss.is_nan() || fit.rss <= 1e-9 * yy,
+                    "{paths} paths, {n} samples: {}",
+                    fit.rss
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn direct_share_bound_is_twice_the_direct_path() {
+    // `direct_carries_share`: a direct path and an echo no stronger than
+    // it (|g| ≤ 1), at any delay the two-path model spans and any relative
+    // carrier phase, give a coarse amplitude (`a_coarse`, the peak over
+    // lags) of at most twice the direct path's, noise-free; in phase and
+    // close it comes near 2 (the bound is tight), and × 1.5 for the coarse
+    // amplitude's noise is `PATHS_PEAK_MAX`.
+    for wf in [Waveform::default(), Waveform::default().with_ramps(100e-6)] {
+        let config = RangingConfig {
+            waveform: wf,
+            ..RangingConfig::default()
+        };
+        let fs = config.sample_rate_hz;
+        let coarse = Coarse::new(&wf, fs, DetectorChoice::Auto);
+        let d = Decider::new(&config, &coarse);
+        let (amp, tau1) = (0.14, 100.0);
+        let mut worst: f64 = 0.0;
+        for delay in 2..=d.pulse.max_delta {
+            for g in [1.0, 0.7, -0.7, -1.0] {
+                for k in 0..8 {
+                    let theta = k as f64 * std::f64::consts::PI / 4.0;
+                    let y: Vec<f32> = (0..400)
+                        .map(|n| {
+                            let x = |tau: f64| (n as f64 - tau) / fs;
+                            (amp * (wf.value_at(x(tau1), 0.0)
+                                + g * wf.value_at(x(tau1 + delay as f64), theta)))
+                                as f32
+                        })
+                        .collect();
+                    let peak = (0..400 / coarse.step() as i64)
+                        .map(|q| coarse.naive(&y, 0, q))
+                        .fold(0.0, f64::max);
+                    let a_coarse = (peak / d.pulse.unit_coarse).sqrt();
+                    worst = worst.max(a_coarse / amp);
+                }
+            }
+        }
+        assert!(worst <= 2.0 + 1e-6, "{wf:?}: {worst}");
+        assert!(worst > 1.8, "{wf:?}: {worst}");
+        assert!(rules::direct_carries_share(amp, 2.0 * amp * 1.5));
+        assert!(!rules::direct_carries_share(amp, 2.0 * amp * 1.5 * 1.01));
+    }
+}
+
+#[test]
+fn few_samples_never_mask_the_pulse() {
+    // The impulse mask's limit is at least `PATHS_PEAK_MAX` × the
+    // detection's amplitude, whatever the 75th percentile of however few
+    // samples: two paths adding in phase (2 A) are kept. An impulse far
+    // beyond the limit is masked once a sample lies above the percentile
+    // (5 samples on); below, the percentile is the impulse itself and
+    // nothing is masked (the fit's rules then judge it).
+    let amp = 0.1;
+    for n in 1..12usize {
+        let y: Vec<f64> = (0..n)
+            .map(|m| if m % 2 == 0 { 2.0 * amp } else { -0.05 * amp })
+            .collect();
+        let mut d = loaded(Waveform::default(), &y);
+        assert_eq!(d.s.mask_impulses(0, n, 1e-3, amp, 4.0), 0, "{n}");
+        let mut y = y;
+        y[n / 2] = 100.0 * amp;
+        let mut d = loaded(Waveform::default(), &y);
+        let masked = d.s.mask_impulses(0, n, 1e-3, amp, 4.0);
+        assert_eq!(masked, usize::from(n >= 5), "{n}");
+    }
+}
+
+#[test]
+fn the_shortest_stated_echo_delay_is_on_the_grid() {
+    // `min_echo_delay_samples`: issue 8's shortest surface-echo delay
+    // (0.05 ms) is covered at every rate, and nothing a sample shorter.
+    for (fs, samples) in [
+        (25e3, 1.0),
+        (40e3, 2.0),
+        (48e3, 2.0),
+        (96e3, 4.0),
+        (192e3, 9.0),
+    ] {
+        let d = rules::min_echo_delay_samples(fs);
+        assert_eq!(d, samples, "{fs}");
+        assert!(d <= rules::MIN_ECHO_DELAY_S * fs + 1e-9, "{fs}");
+        assert!(d + 1.0 > rules::MIN_ECHO_DELAY_S * fs, "{fs}");
+    }
+    // A drift-corrected rate off the nominal (the trial fixture's capture
+    // clock, −87 ppm: `tests/track_cli.rs` lost 6 of 57 fixes when
+    // 39 996.5 Hz rounded down to 1 sample) gets the nominal delay.
+    for (fs, samples) in [
+        (39_996.5, 2.0),
+        (40_003.5, 2.0),
+        (95_998.0, 4.0),
+        (47_995.0, 2.0),
+    ] {
+        assert_eq!(rules::min_echo_delay_samples(fs), samples, "{fs}");
+    }
 }
