@@ -16,8 +16,12 @@
 //! echo delays are (or are not) in issue 8 item 2's stated ranges, so the
 //! worst 10 are those of the stated ranges (every table counts the kept ones);
 //! `--seconds` (default 2 = 10 pings) sets each capture's length,
-//! `--threads` rayon's pool size (default: all cores).
+//! `--threads` rayon's pool size (default: all cores), `--scores FILE`
+//! writes one CSV row per scenario (index, class, emitted and detected
+//! channel-pings, false and invented fixes, max error) to compare two
+//! builds scenario by scenario.
 
+use std::io::Write;
 use tracking_buoy::synth::sweep::{
     run_parallel, run_scenario, summarize, worst_first, ClassSummary, PulseShape, ScenarioScore,
     SweepClass, SweepScenario, CLASSES,
@@ -250,6 +254,14 @@ fn main() {
                 .filter(|r| matches!(r.0.shape, PulseShape::Resonator { .. })),
         ),
     );
+    // `--scores FILE`: one CSV row per scenario, to compare two builds
+    // scenario by scenario (`join` on the index).
+    if let Some(path) = arg::<String>(&args, "--scores") {
+        if let Err(e) = write_scores(&path, &rows) {
+            eprintln!("sweep: {path}: {e}");
+            std::process::exit(1);
+        }
+    }
     out!();
     out!("Worst 10 (false + invented fixes, then misses, then max error):");
     worst_first(&mut rows);
@@ -265,4 +277,27 @@ fn main() {
             sc.command()
         );
     }
+}
+
+/// Writes one CSV row per scenario of `rows` to `path`: index, class,
+/// channel-pings emitted and detected, false and invented fixes, max error.
+fn write_scores(path: &str, rows: &[(SweepScenario, ScenarioScore)]) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(f, "index,class,expected,detected,false,invented,max_cm")?;
+    let mut sorted: Vec<_> = rows.iter().collect();
+    sorted.sort_by_key(|r| r.0.index);
+    for (sc, s) in sorted {
+        writeln!(
+            f,
+            "{},{},{},{},{},{},{:.2}",
+            sc.index,
+            sc.class.name(),
+            s.expected,
+            s.detected,
+            s.false_fixes,
+            s.invented,
+            s.max_abs_m() * 100.0
+        )?;
+    }
+    f.flush()
 }
