@@ -175,6 +175,16 @@ fn main() {
             std::process::exit(2);
         }
     };
+    // `--scores FILE`: one CSV row per scenario, to compare two builds
+    // scenario by scenario (`join` on the index). Created before the run,
+    // so a path that cannot be written fails at once.
+    let scores = arg::<String>(&args, "--scores").map(|path| match std::fs::File::create(&path) {
+        Ok(f) => (path, f),
+        Err(e) => {
+            eprintln!("sweep: {path}: {e}");
+            std::process::exit(1);
+        }
+    });
     let indices: Vec<u64> = (0..n)
         .filter(|&i| match class.as_deref() {
             Some(c) => CLASSES[(i % CLASSES.len() as u64) as usize].name() == c,
@@ -254,10 +264,8 @@ fn main() {
                 .filter(|r| matches!(r.0.shape, PulseShape::Resonator { .. })),
         ),
     );
-    // `--scores FILE`: one CSV row per scenario, to compare two builds
-    // scenario by scenario (`join` on the index).
-    if let Some(path) = arg::<String>(&args, "--scores") {
-        if let Err(e) = write_scores(&path, &rows) {
+    if let Some((path, file)) = scores {
+        if let Err(e) = write_scores(file, &rows) {
             eprintln!("sweep: {path}: {e}");
             std::process::exit(1);
         }
@@ -279,10 +287,13 @@ fn main() {
     }
 }
 
-/// Writes one CSV row per scenario of `rows` to `path`: index, class,
+/// Writes one CSV row per scenario of `rows` to `file`: index, class,
 /// channel-pings emitted and detected, false and invented fixes, max error.
-fn write_scores(path: &str, rows: &[(SweepScenario, ScenarioScore)]) -> std::io::Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+fn write_scores(
+    file: std::fs::File,
+    rows: &[(SweepScenario, ScenarioScore)],
+) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(file);
     writeln!(f, "index,class,expected,detected,false,invented,max_cm")?;
     let mut sorted: Vec<_> = rows.iter().collect();
     sorted.sort_by_key(|r| r.0.index);
