@@ -94,8 +94,9 @@ pub(crate) fn enforce(
     let mut mask = mask;
     // First arrival first: an untrusted arrival earlier than the trusted
     // band wins if a trusted channel, decided again inside its band, finds
-    // an arrival there too (a direct path the others missed behind their
-    // echoes). A lone click earlier than the ping is not confirmed.
+    // a clean arrival there too (a direct path the others missed behind
+    // their echoes; `confirms_an_earlier_arrival`). A lone click earlier
+    // than the ping is not confirmed.
     let (trust_lo, _) = band(mask, rec);
     let early = (0..CHANNELS)
         .filter(|&ch| mask & (1 << ch) == 0)
@@ -107,7 +108,7 @@ pub(crate) fn enforce(
         let mut confirmed = 1u8 << ech;
         let mut found = [None; CHANNELS];
         for ch in (0..CHANNELS).filter(|&ch| mask & (1 << ch) != 0) {
-            if let Some(a) = redo(ch, lo, hi) {
+            if let Some(a) = redo(ch, lo, hi).filter(confirms_an_earlier_arrival) {
                 found[ch] = Some(a);
                 confirmed |= 1 << ch;
             }
@@ -151,6 +152,21 @@ pub(crate) fn enforce(
             };
         }
     }
+}
+
+/// Rule "a doubtful fit does not overturn the trusted channels": a trusted
+/// channel decided again in an earlier arrival's band confirms it only with
+/// a clean fit, not a `Marginal` one (a fit whose refit left impulsive
+/// samples out). The confirmation replaces the trusted channels' arrivals
+/// with earlier ones; an impulse in that band, its samples masked, leaves
+/// a fit at 11–18 dB on what remains. Sweep seed 1 (harbour, shrimp
+/// clicks from random directions, so one click is consistent across
+/// channels): indices 653, 948, 1258 and 1613 reported two channels on one
+/// click 23–60 m ahead of a 17–23 dB pulse, each confirmed by a `Marginal`
+/// fit; with this rule the class's false fixes fall 128 → 119 and its
+/// largest error 60.7 → 20.7 m (session 10, `docs/ranging.md`).
+fn confirms_an_earlier_arrival(a: &ChannelArrival) -> bool {
+    a.quality != ArrivalQuality::Marginal
 }
 
 /// Rule "the first arrival is the direct path" across channels: an arrival
@@ -464,6 +480,53 @@ mod tests {
             unreachable!("nothing to redo")
         });
         assert_eq!(ok, before);
+    }
+
+    #[test]
+    fn only_a_clean_fit_confirms_an_earlier_arrival() {
+        use ArrivalQuality::*;
+        let cfg = RangingConfig::default();
+        // Two clean channels agree at 104 m; channel C holds a weak,
+        // doubtful arrival 31 m earlier (seed 1 index 653, ping 0).
+        let rec = PingRecord {
+            ping: 0,
+            emission_s: 1.0,
+            channels: [
+                arrival(104.0, Good),
+                arrival(104.3, Good),
+                arrival(72.5, Marginal),
+            ],
+        };
+        // Decided again in channel C's band, channel A (or B) finds a fit
+        // there: a `Marginal` one (a masked click) confirms nothing, and
+        // channel C is decided again inside the trusted band.
+        for (quality, confirmed) in [(Marginal, false), (Good, true)] {
+            let mut r = rec;
+            enforce(&mut r, &cfg, &mut |ch, lo, hi| {
+                let mid = 0.5 * (lo + hi);
+                if mid < 1.0 + 90.0 / 1500.0 {
+                    (ch != 2).then(|| arrival(72.6, quality)).flatten()
+                } else {
+                    (ch == 2).then(|| arrival(104.1, Good)).flatten()
+                }
+            });
+            let ranges = r.channels.map(|a| a.map(|a| a.range_m));
+            if confirmed {
+                assert_eq!(ranges, [Some(72.6), Some(72.6), Some(72.5)], "{quality:?}");
+            } else {
+                assert_eq!(
+                    ranges,
+                    [Some(104.0), Some(104.3), Some(104.1)],
+                    "{quality:?}"
+                );
+            }
+        }
+        assert!(!confirms_an_earlier_arrival(
+            &arrival(72.6, Marginal).unwrap()
+        ));
+        assert!(confirms_an_earlier_arrival(
+            &arrival(72.6, Clipped).unwrap()
+        ));
     }
 
     #[test]
