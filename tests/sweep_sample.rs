@@ -246,3 +246,27 @@ fn harbour() {
 fn clipped() {
     check(SweepClass::Clipped, &CLIPPED);
 }
+
+/// The harbour draws of the full sweep (seed 1) whose false fixes were two
+/// channels on one shrimp click, 23–60 m ahead of the pulse, confirmed by
+/// a `Marginal` fit (`consistency::confirms_an_earlier_arrival`, session
+/// 10): 2 false fixes each before that rule, none now (largest errors
+/// 2.2–5.3 cm measured).
+#[test]
+fn harbour_click_pairs_are_not_confirmed() {
+    let rows = run_serial(1, [653, 948, 1258, 1613].into_iter(), SECONDS).expect("valid scenarios");
+    for (sc, s) in &rows {
+        assert_eq!(sc.class, SweepClass::Harbour);
+        assert_eq!(
+            s.false_fixes, 0,
+            "index {}: {} false fixes",
+            sc.index, s.false_fixes
+        );
+        assert!(
+            s.max_abs_m() < 0.1,
+            "index {}: max {} m",
+            sc.index,
+            s.max_abs_m()
+        );
+    }
+}
