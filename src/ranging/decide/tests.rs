@@ -335,15 +335,8 @@ fn a_region_of_as_many_samples_as_parameters_leaves_no_residual() {
     // leaves a residual of the noise's order.
     use crate::ranging::fit::{lsq, TREND_TERMS};
     let wf = Waveform::default().with_ramps(100e-6);
-    let mut state = 7u64;
-    let noise: Vec<f64> = (0..64)
-        .map(|_| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        })
-        .collect();
+    let mut rng = crate::rng::Rng::new(7);
+    let noise: Vec<f64> = (0..64).map(|_| rng.uniform() - 0.5).collect();
     for paths in [1usize, 2] {
         let k = 2 * paths + TREND_TERMS;
         let taus: Vec<f64> = [0.4, 3.7][..paths].to_vec();
