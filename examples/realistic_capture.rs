@@ -57,6 +57,13 @@ fn score(out: &str, truth: &str) -> Result<(), Box<dyn std::error::Error>> {
     let (oh, or) = read_csv(out)?;
     let (t_ping, t_emitted) = (column(&th, "ping", truth)?, column(&th, "emitted", truth)?);
     let o_ping = column(&oh, "ping", out)?;
+    const CHANNELS: [&str; 3] = ["rho1_m", "rho2_m", "rho3_m"];
+    let mut o_rho = [0usize; 3];
+    let mut t_rho = [0usize; 3];
+    for (k, ch) in CHANNELS.iter().enumerate() {
+        o_rho[k] = column(&oh, ch, out)?;
+        t_rho[k] = column(&th, ch, truth)?;
+    }
     let mut truth_by_ping = std::collections::HashMap::new();
     for r in &tr {
         truth_by_ping.insert(r[t_ping].clone(), r);
@@ -67,14 +74,14 @@ fn score(out: &str, truth: &str) -> Result<(), Box<dyn std::error::Error>> {
         let Some(t) = truth_by_ping.get(&r[o_ping]) else {
             continue;
         };
-        for ch in ["rho1_m", "rho2_m", "rho3_m"] {
-            let measured = r[column(&oh, ch, out)?].parse::<f64>().ok();
+        for (k, ch) in CHANNELS.iter().enumerate() {
+            let measured = r[o_rho[k]].parse::<f64>().ok();
             if t[t_emitted] != "true" {
                 silent_reported += usize::from(measured.is_some());
                 continue;
             }
             emitted += 1;
-            let true_m: f64 = t[column(&th, ch, truth)?]
+            let true_m: f64 = t[t_rho[k]]
                 .parse()
                 .map_err(|e| format!("{truth}: ping {}, {ch}: {e}", t[t_ping]))?;
             if let Some(m) = measured {

@@ -21,8 +21,8 @@
 //! highest quality score (`Good`/`Clipped` count 3, `Marginal` 1), then the
 //! higher SNR sum. An untrusted arrival EARLIER than the trusted band wins
 //! instead if a trusted channel, decided again inside its band, confirms it
-//! with a clean (not `Marginal`) fit (first arrival first). With a single detection there is nothing to check
-//! against and it is kept. (Measured on the synthesizer's presets: this
+//! with a clean (not `Marginal`) fit (first arrival first). With a single
+//! detection there is nothing to check against and it is kept. (Measured on the synthesizer's presets: this
 //! removes most single-channel false fixes in harbour noise; when two
 //! channels agree on a wrong arrival it cannot help.)
 
