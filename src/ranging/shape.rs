@@ -37,7 +37,7 @@
 //!
 //! [`RangingCore::shape`]: super::RangingCore::shape
 
-use super::fit::{lsq, refine, trend, PulseModel, Region, TREND_TERMS};
+use super::fit::{lsq, refine, trend, LsFit, PulseModel, Region, TREND_TERMS};
 use super::record::{ArrivalQuality, PingRecord, CHANNELS};
 use crate::waveform::{Envelope, Waveform};
 use core::f64::consts::PI;
@@ -84,6 +84,23 @@ pub const SEARCH_S: f64 = 0.3e-3;
 /// Samples modelled as silence before the earliest start and after the
 /// longest support, s (the core's own lead guard).
 const GUARD_S: f64 = 0.2e-3;
+
+/// Echo delays the two-path model scans, s: the overlapping surface echo
+/// issue 8 states (item 2: "arriving 0.05–0.6 ms after the direct path";
+/// the decider's two-path model starts at the same 0.05 ms). Closer, two
+/// near-equal paths of opposite sign cancel into the pulse's derivative,
+/// which is a different shape, not an echo the model need cover.
+pub const ECHO_DELAY_S: (f64, f64) = (5e-5, 6e-4);
+
+/// False-alarm probability of the echo test: the chance that a detection
+/// of the true member with no echo is credited with the two-path model
+/// (module doc, "Echo").
+pub const ECHO_FALSE_ALARM: f64 = 1e-3;
+
+/// Sub-sample positions per sample at which the echo's fractional delay
+/// is effectively tried (the fit's refinement grid spacing is a quarter
+/// sample): counted as separate tests in [`echo_penalty`].
+const ECHO_TESTS_PER_SAMPLE: f64 = 4.0;
 
 /// Raised-cosine edge lengths of the grid, s (0: the rectangle).
 pub const COSINE_GRID_S: [f64; 9] = [
@@ -133,6 +150,12 @@ pub(crate) struct ShapeEstimator {
     info: f64,
     search: i64,
     lead: i64,
+    /// Echo delays scanned, samples: integer scan `echo.0..=echo.1`,
+    /// refined within `echo_span` (fractional).
+    echo: (i64, i64),
+    echo_span: (f64, f64),
+    /// [`echo_penalty`] at this rate.
+    penalty: f64,
     len: usize,
     clip: f32,
     y: Vec<f64>,
@@ -171,6 +194,12 @@ impl ShapeEstimator {
         let lead = (GUARD_S * fs).ceil() as i64;
         let len = (2 * (search + lead) + longest.ceil() as i64 + 2) as usize;
         let omega = 2.0 * PI * waveform.carrier_hz / fs;
+        let echo_span = (ECHO_DELAY_S.0 * fs, ECHO_DELAY_S.1 * fs);
+        // A delay a rounding error off a whole sample counts as that sample.
+        let echo = (
+            ((echo_span.0 - 1e-9).ceil() as i64).max(1),
+            (echo_span.1 + 1e-9).floor() as i64,
+        );
         ShapeEstimator {
             fs,
             models,
@@ -182,6 +211,9 @@ impl ShapeEstimator {
             info: 0.0,
             search,
             lead,
+            echo,
+            echo_span,
+            penalty: echo_penalty(echo_span.1 - echo_span.0),
             len,
             clip,
             y: vec![0.0; len],
@@ -331,12 +363,40 @@ impl ShapeEstimator {
             let mut reg =
                 Region::new(&self.y, &self.w, 0.0, &self.sn, &self.cn).with_trend(&self.trend_tab);
             reg.n0 = n0;
-            for i in 0..N_CAND {
-                if self.usable[i] {
-                    self.rss[i] += best_rss(&self.models[i], &reg, start, self.search);
+            // Each member's (and the initial template's, last) one-path and
+            // two-path residuals; the noise variance from the best
+            // two-path fit; each credited with the better of one path and
+            // two paths plus the echo's penalty (module doc, "Echo").
+            let mut one = [f64::INFINITY; N_CAND + 1];
+            let mut two = [f64::INFINITY; N_CAND + 1];
+            let mut sigma2 = f64::INFINITY;
+            for i in 0..=N_CAND {
+                let model = if i < N_CAND {
+                    if !self.usable[i] {
+                        continue;
+                    }
+                    &self.models[i]
+                } else {
+                    &self.initial
+                };
+                one[i] = best_rss(model, &reg, start, self.search);
+                let f = best_two_path(model, &reg, start, self.search, self.echo, self.echo_span);
+                two[i] = f.rss;
+                if f.rss.is_finite() {
+                    sigma2 = sigma2.min(f.rss / f.dof);
                 }
             }
-            self.rss_initial += best_rss(&self.initial, &reg, start, self.search);
+            let pen = if sigma2.is_finite() {
+                self.penalty * sigma2
+            } else {
+                f64::INFINITY
+            };
+            for i in 0..N_CAND {
+                if self.usable[i] {
+                    self.rss[i] += one[i].min(two[i] + pen);
+                }
+            }
+            self.rss_initial += one[N_CAND].min(two[N_CAND] + pen);
             self.used += 1;
             self.info += 10f64.powf(f64::from(a.snr_db.min(40.0)) / 10.0);
         }
@@ -405,6 +465,71 @@ fn best_rss(model: &PulseModel, reg: &Region, start: f64, search: i64) -> f64 {
     }
     let (_, f) = refine(model, reg, [best.0, 0.0], 1, 0, best.0 - 1.0, best.0 + 1.0);
     f.rss.min(best.1)
+}
+
+/// The echo's penalty in units of the noise variance: the two-path
+/// model's residual drop over one path, `ΔRSS/σ²`, that a detection with
+/// no echo exceeds with probability [`ECHO_FALSE_ALARM`]. At one fixed echo
+/// delay the model adds the echo's complex amplitude, two linear
+/// parameters, so under no echo `ΔRSS/σ²` is χ² with 2 degrees of freedom,
+/// whose tail is exactly `P(χ²₂ > x) = e^(−x/2)`. The delay is scanned over
+/// `span` samples, tried at [`ECHO_TESTS_PER_SAMPLE`] positions per sample:
+/// by the union bound over those `M = 4·span + 1` tests,
+/// `P(max > x) ≤ M e^(−x/2)`, so `x = 2 ln(M/α)` (22.8 at 40 kHz for
+/// 0.05–0.6 ms, `M` = 89; conservative, since neighbouring delays' tests
+/// share all but a sliver of the pulse). `σ²` is estimated from the
+/// detection's best two-path residual over its `≈ 180` degrees of freedom
+/// (relative spread ≈ 10 %, ignored: the statistic is then an F ratio close
+/// to the χ²).
+fn echo_penalty(span: f64) -> f64 {
+    let tests = ECHO_TESTS_PER_SAMPLE * span.max(0.0) + 1.0;
+    2.0 * (tests / ECHO_FALSE_ALARM).ln()
+}
+
+/// The best fit of `model` as a direct path starting within `±search`
+/// samples of `start` plus a delayed copy with its own complex amplitude,
+/// `echo` whole samples behind (integer scan of both delays), then the
+/// fit's refinement of the direct delay with the echo held and of the
+/// echo's delay (within `span`) with the direct path held.
+fn best_two_path(
+    model: &PulseModel,
+    reg: &Region,
+    start: f64,
+    search: i64,
+    echo: (i64, i64),
+    span: (f64, f64),
+) -> LsFit {
+    let c = start.round();
+    let mut best = (c, 0.0, LsFit::FAILED);
+    for d in echo.0..=echo.1 {
+        let d = d as f64;
+        for k in -search..=search {
+            let t = c + k as f64;
+            let f = lsq(model, reg, &[t, t + d], true);
+            if f.rss < best.2.rss {
+                best = (t, d, f);
+            }
+        }
+    }
+    let (t, d, mut f) = best;
+    if !f.rss.is_finite() {
+        return f;
+    }
+    let e = t + d;
+    let (t2, f2) = refine(model, reg, [t, e], 2, 0, t - 1.0, t + 1.0);
+    let mut t = t;
+    if f2.rss < f.rss {
+        (t, f) = (t2, f2);
+    }
+    let lo = (e - 1.0).max(t + span.0);
+    let hi = (e + 1.0).min(t + span.1);
+    if lo < hi {
+        let (_, f3) = refine(model, reg, [t, e], 2, 1, lo, hi);
+        if f3.rss < f.rss {
+            f = f3;
+        }
+    }
+    f
 }
 
 #[cfg(test)]
@@ -478,6 +603,62 @@ mod tests {
                     assert!((a - b).abs() <= 0.2 * a, "{truth} → {got}")
                 }
                 _ => panic!("{truth} → {got}"),
+            }
+        }
+    }
+
+    /// 20 dB detections of 0.1 ms raised-cosine edges, each with an
+    /// inverted surface echo (×−0.9, 0.1–0.3 ms behind, inside the 1 ms
+    /// pulse) that the core passed as one path: the estimate is still the
+    /// cosine, within the grid's 25 µs spacing of 0.1 ms. (The one-path
+    /// estimator learnt a resonator here.)
+    #[test]
+    fn learns_the_shape_under_a_close_inverted_echo() {
+        let base = Waveform::default();
+        let fs = 40_000.0;
+        let truth = Envelope::Tapered { ramp_s: 100e-6 };
+        let wf = base.with_envelope(truth);
+        for seed in [7, 8, 9] {
+            let mut est = ShapeEstimator::new(&base, fs, 0.9999);
+            let mut rng = Rng::new(seed);
+            let sigma = 0.01;
+            let amp = sigma * (2.0 * 100.0f64).sqrt();
+            let mut got = None;
+            for ping in 0..4u64 {
+                let mut raws = [[0.0f32; 600]; CHANNELS];
+                let mut rec = PingRecord {
+                    ping,
+                    emission_s: 0.0,
+                    channels: [None; CHANNELS],
+                };
+                for (ch, raw) in raws.iter_mut().enumerate() {
+                    let tau = 150.0 + rng.uniform_in(0.0, 1.0) + ch as f64;
+                    let d = rng.uniform_in(100e-6, 300e-6) * fs;
+                    let phi = rng.uniform_in(0.0, 2.0 * PI);
+                    for (n, x) in raw.iter_mut().enumerate() {
+                        let direct = wf.value_at((n as f64 - tau) / fs, phi);
+                        let echo = wf.value_at((n as f64 - tau - d) / fs, phi);
+                        *x = (amp * (direct - 0.9 * echo) + sigma * rng.gaussian()) as f32;
+                    }
+                    rec.channels[ch] = Some(ChannelArrival {
+                        arrival_s: (tau + 3.0) / fs,
+                        range_m: 0.0,
+                        snr_db: 20.0,
+                        phase_rad: 0.0,
+                        quality: ArrivalQuality::Good,
+                    });
+                }
+                let views = [0, 1, 2].map(|c| (&raws[c][..], 0i64));
+                if let Some(w) = est.observe(&rec, views) {
+                    got = Some(w.envelope);
+                }
+            }
+            let got = got.expect("an estimate after 6 detections");
+            match got {
+                Envelope::Tapered { ramp_s } => {
+                    assert!((ramp_s - 100e-6).abs() <= 25e-6, "seed {seed}: {got}")
+                }
+                _ => panic!("seed {seed}: {truth} → {got}"),
             }
         }
     }
