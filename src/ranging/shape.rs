@@ -37,7 +37,9 @@
 //!
 //! [`RangingCore::shape`]: super::RangingCore::shape
 
-use super::fit::{lsq, refine, trend, LsFit, PulseModel, Region, TREND_TERMS};
+use super::fit::{
+    lsq, refine, trend, GridNuisance, LsFit, PulseModel, Region, StartSums, MAX_BASIS, TREND_TERMS,
+};
 use super::record::{ArrivalQuality, PingRecord, CHANNELS};
 use crate::waveform::{Envelope, Waveform};
 use core::f64::consts::PI;
@@ -144,6 +146,9 @@ pub(crate) struct ShapeEstimator {
     /// the pulse is not).
     usable: [bool; N_CAND],
     initial: PulseModel,
+    /// The members' and (last) the initial template's sampled templates.
+    templates: Vec<Template>,
+    grid: GridScratch,
     rss: [f64; N_CAND],
     rss_initial: f64,
     used: usize,
@@ -200,11 +205,25 @@ impl ShapeEstimator {
             ((echo_span.0 - 1e-9).ceil() as i64).max(1),
             (echo_span.1 + 1e-9).floor() as i64,
         );
+        let initial = PulseModel::new(waveform.with_envelope(AUTO_INITIAL_ENVELOPE), fs);
+        let templates: Vec<Template> = models
+            .iter()
+            .chain(core::iter::once(&initial))
+            .map(Template::new)
+            .collect();
+        let ds_max = templates.iter().map(|t| t.hu.len()).max().unwrap_or(0);
+        let lags = (echo.1 - echo.0 + 1).max(0) as usize;
+        let grid = GridScratch {
+            starts: Vec::with_capacity((2 * search + 1 + echo.1.max(0)) as usize),
+            lags: Vec::with_capacity(lags * (ds_max + 1)),
+        };
         ShapeEstimator {
             fs,
             models,
             usable,
-            initial: PulseModel::new(waveform.with_envelope(AUTO_INITIAL_ENVELOPE), fs),
+            initial,
+            templates,
+            grid,
             rss: [0.0; N_CAND],
             rss_initial: 0.0,
             used: 0,
@@ -380,7 +399,18 @@ impl ShapeEstimator {
                     &self.initial
                 };
                 one[i] = best_rss(model, &reg, start, self.search);
-                let f = best_two_path(model, &reg, start, self.search, self.echo, self.echo_span);
+                let tpl = &self.templates[i];
+                let f = best_two_path(
+                    model,
+                    tpl,
+                    &reg,
+                    &self.trend_tab,
+                    &mut self.grid,
+                    start,
+                    self.search,
+                    self.echo,
+                    self.echo_span,
+                );
                 two[i] = f.rss;
                 if f.rss.is_finite() {
                     sigma2 = sigma2.min(f.rss / f.dof);
@@ -491,31 +521,27 @@ fn echo_penalty(span: f64) -> f64 {
 /// `echo` whole samples behind (integer scan of both delays), then the
 /// fit's refinement of the direct delay with the echo held and of the
 /// echo's delay (within `span`) with the direct path held.
+#[allow(clippy::too_many_arguments)]
 fn best_two_path(
     model: &PulseModel,
+    tpl: &Template,
     reg: &Region,
+    trend_tab: &[[f64; TREND_TERMS]],
+    scratch: &mut GridScratch,
     start: f64,
     search: i64,
     echo: (i64, i64),
     span: (f64, f64),
 ) -> LsFit {
-    let c = start.round();
-    let mut best = (c, 0.0, LsFit::FAILED);
-    for d in echo.0..=echo.1 {
-        let d = d as f64;
-        for k in -search..=search {
-            let t = c + k as f64;
-            let f = lsq(model, reg, &[t, t + d], true);
-            if f.rss < best.2.rss {
-                best = (t, d, f);
-            }
-        }
+    let c = start.round() as i64;
+    let (lo1, hi1) = (c - search - reg.n0, c + search - reg.n0);
+    let (r1, d, rss) = two_path_grid(tpl, reg.y, reg.w, trend_tab, lo1, hi1, echo, scratch);
+    if !rss.is_finite() {
+        return LsFit::FAILED;
     }
-    let (t, d, mut f) = best;
-    if !f.rss.is_finite() {
-        return f;
-    }
-    let e = t + d;
+    let t = (reg.n0 + r1) as f64;
+    let e = t + d as f64;
+    let mut f = lsq(model, reg, &[t, e], true);
     let (t2, f2) = refine(model, reg, [t, e], 2, 0, t - 1.0, t + 1.0);
     let mut t = t;
     if f2.rss < f.rss {
@@ -530,6 +556,159 @@ fn best_two_path(
         }
     }
     f
+}
+
+/// One member's sampled template at integer starts:
+/// `value_at(i/fs, 0)` and `value_at(i/fs, π/2)`, `i < ⌈len⌉` (the plane
+/// `fit::lsq`'s tone basis spans, so the same residuals).
+#[derive(Debug)]
+struct Template {
+    hu: Vec<f64>,
+    hv: Vec<f64>,
+}
+
+impl Template {
+    fn new(model: &PulseModel) -> Template {
+        let ds = model.len_samples.ceil().max(1.0) as usize;
+        let at = |i: usize, phi: f64| model.wf.value_at(i as f64 / model.fs, phi);
+        Template {
+            hu: (0..ds).map(|i| at(i, 0.0)).collect(),
+            hv: (0..ds).map(|i| at(i, 0.5 * PI)).collect(),
+        }
+    }
+}
+
+/// The two-path grid's scratch: each integer start's projected sums, and
+/// the template's cross sums per echo delay and overlap end.
+#[derive(Debug)]
+struct GridScratch {
+    starts: Vec<StartSums>,
+    /// `lags[k·(ds + 1) + e]`: `[Σu_i u_{i−d}, Σu_i v_{i−d}, Σv_i u_{i−d},
+    /// Σv_i v_{i−d}]` over `d ≤ i < e` for the `k`-th echo delay `d`.
+    lags: Vec<[f64; 4]>,
+}
+
+/// The best integer pair of the two-path model on the region: the direct
+/// path at region-relative start `r1 ∈ [lo1, hi1]`, the echo at `r1 + d`,
+/// `d ∈ [echo.0, echo.1]`, each with its own complex amplitude, plus the
+/// region's nuisance; `(r1, d, rss)` (`rss = ∞` if none solves). One 4 × 4
+/// solve per pair on the Schur complement of the nuisance block
+/// (`fit::GridNuisance`, the decider's joint grid's algebra): each start's
+/// sums are made and projected once, each pair's cross sums come from a
+/// table of the template's lag products (weights all 1) or are summed
+/// over the overlap.
+#[allow(clippy::too_many_arguments)]
+fn two_path_grid(
+    tpl: &Template,
+    y: &[f64],
+    w: &[f64],
+    trend_tab: &[[f64; TREND_TERMS]],
+    lo1: i64,
+    hi1: i64,
+    echo: (i64, i64),
+    s: &mut GridScratch,
+) -> (i64, i64, f64) {
+    const FAIL: (i64, i64, f64) = (0, 0, f64::INFINITY);
+    let len = y.len();
+    let ds = tpl.hu.len();
+    let (hu, hv) = (&tpl.hu[..], &tpl.hv[..]);
+    let hi_r = hi1 + echo.1;
+    if lo1 < 0 || hi1 < lo1 || echo.0 < 1 || (hi_r - lo1 + 1) as usize > s.starts.capacity() {
+        return FAIL;
+    }
+    let trend_at = |m: usize| trend_tab[m];
+    let (nuisance, wsum) = GridNuisance::of_samples(y, w, &trend_at, None);
+    let Some(mut nuisance) = nuisance else {
+        return FAIL;
+    };
+    if wsum < (MAX_BASIS + 1) as f64 {
+        return FAIL;
+    }
+    s.starts.clear();
+    for r in lo1..=hi_r {
+        let mut p = [0.0f64; 5 + 2 * TREND_TERMS];
+        let r = r as usize;
+        for i in 0..ds.min(len.saturating_sub(r)) {
+            let m = r + i;
+            let wm = w[m];
+            if wm == 0.0 {
+                continue;
+            }
+            let (u, v) = (hu[i], hv[i]);
+            p[0] += wm * u * u;
+            p[1] += wm * u * v;
+            p[2] += wm * v * v;
+            p[3] += wm * u * y[m];
+            p[4] += wm * v * y[m];
+            let t = trend_tab[m];
+            for k in 0..TREND_TERMS {
+                p[5 + k] += wm * u * t[k];
+                p[5 + TREND_TERMS + k] += wm * v * t[k];
+            }
+        }
+        nuisance.project(&mut p);
+        s.starts.push(p);
+    }
+    let unit = w.iter().all(|&x| x == 1.0);
+    let lags = (echo.1 - echo.0 + 1) as usize;
+    let row_len = ds + 1;
+    let tabulated = unit && lags * row_len <= s.lags.capacity();
+    if tabulated {
+        s.lags.clear();
+        for k in 0..lags {
+            let d = echo.0 as usize + k;
+            let mut acc = [0.0f64; 4];
+            for e in 0..=ds {
+                if e > d {
+                    let (i, j) = (e - 1, e - 1 - d);
+                    acc[0] += hu[i] * hu[j];
+                    acc[1] += hu[i] * hv[j];
+                    acc[2] += hv[i] * hu[j];
+                    acc[3] += hv[i] * hv[j];
+                }
+                s.lags.push(acc);
+            }
+        }
+    }
+    let lag_tab = &s.lags;
+    let cross = |r1: usize, d: usize| -> [f64; 4] {
+        let end = ds.min(len - r1);
+        if tabulated {
+            return lag_tab[(d - echo.0 as usize) * row_len + end];
+        }
+        let mut acc = [0.0f64; 4];
+        for i in d..end {
+            let wm = w[r1 + i];
+            let (u1, v1, u2, v2) = (hu[i], hv[i], hu[i - d], hv[i - d]);
+            acc[0] += wm * u1 * u2;
+            acc[1] += wm * u1 * v2;
+            acc[2] += wm * v1 * u2;
+            acc[3] += wm * v1 * v2;
+        }
+        acc
+    };
+    let mut best = FAIL;
+    for r1 in lo1..=hi1 {
+        let p1 = s.starts[(r1 - lo1) as usize];
+        let Some(row) = nuisance.row(&p1) else {
+            continue;
+        };
+        for d in echo.0..=echo.1 {
+            let r2 = r1 + d;
+            if r2 as usize >= len {
+                break;
+            }
+            let p2 = s.starts[(r2 - lo1) as usize];
+            if let Some((rss, _)) =
+                nuisance.pair_in_row(&row, &p1, &p2, cross(r1 as usize, d as usize))
+            {
+                if rss < best.2 {
+                    best = (r1, d, rss);
+                }
+            }
+        }
+    }
+    best
 }
 
 #[cfg(test)]
