@@ -61,23 +61,26 @@ fn parse(text: &str) -> Table {
 fn analyze(name: &str) -> (Table, Table) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
     let wav = dir.join(format!("{name}.wav"));
-    // The shallow-multipath fixture's inverted echo 0.134 ms behind the
-    // direct path passes as one single-path pulse of another shape, and
-    // `--envelope auto` learns resonator:3 from it (median 3.3 cm): a known
-    // miss of the shape estimate (docs/ranging.md), so that fixture is
-    // analysed told its envelope (all fixtures are rectangular, see
-    // fixtures/README.md); the others run with the default `auto`.
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_tracking-buoy"));
-    cmd.arg("analyze").arg(&wav);
+    // Every fixture runs with the default `--envelope auto`. The
+    // shallow-multipath fixture's inverted echo 0.134 ms behind the direct
+    // path passes as one single-path pulse; fitted with one path the shape
+    // estimate learnt resonator:3 from it (median 3.3 cm), and with the
+    // estimate's two-path (echo) model it learns the rectangle every
+    // fixture has (fixtures/README.md; docs/ranging.md, "The received
+    // pulse shape"), asserted here.
+    let out = Command::new(env!("CARGO_BIN_EXE_tracking-buoy"))
+        .arg("analyze")
+        .arg(&wav)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{name}: {stderr}");
     if name == "shallow_multipath" {
-        cmd.args(["--envelope", "rect"]);
+        assert!(
+            stderr.contains("pulse envelope rect learnt"),
+            "{name}: {stderr}"
+        );
     }
-    let out = cmd.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{name}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let rows = parse(&String::from_utf8(out.stdout).unwrap());
     let truth = parse(&std::fs::read_to_string(dir.join(format!("{name}.truth.csv"))).unwrap());
     (rows, truth)

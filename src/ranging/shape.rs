@@ -17,7 +17,29 @@
 //!   fitted to the same fixed stretch of samples around the detection:
 //!   delay (integer scan over ±[`SEARCH_S`], then the fit's own fractional
 //!   refinement), complex amplitude and the fit's low-frequency nuisance by
-//!   least squares, giving its residual `RSS_θ`;
+//!   least squares, giving its one-path residual `RSS₁_θ`;
+//! - **echo**: a close inverted surface echo (issue 8 item 2: the same
+//!   waveform [`ECHO_DELAY_S`] = 0.05–0.6 ms behind, coefficient about
+//!   −0.9) overlaps the 1 ms pulse and can pass the core's decision as one
+//!   path; fitted with one path, every member is distorted by it and a
+//!   wrong one wins (the realistic capture's 0.1 ms raised-cosine edges
+//!   read as `resonator:3.68`, the shallow fixture's rectangle as
+//!   `resonator:3`). So each member is also fitted as that physical model,
+//!   a direct path plus a delayed copy of itself with its own complex
+//!   amplitude (integer grid of direct start × echo delay by 4 × 4 Schur
+//!   solves, [`two_path_grid`], then the fit's refinement of the direct and
+//!   of the echo's delay), residual `RSS₂_θ`. A member is credited with
+//!   `RSS_θ = min(RSS₁_θ, RSS₂_θ + x·σ̂²)`: the two-path fit only when it is
+//!   better by more than the threshold `x` at which a detection with no
+//!   echo passes the test with probability [`ECHO_FALSE_ALARM`] = 1e-3
+//!   (`x = 2 ln(M/α)`, χ²₂ tail and a union bound over the scanned delays:
+//!   [`echo_penalty`]; 22.8 at 40 kHz), with the noise variance `σ̂²` the
+//!   detection's least two-path `RSS₂/dof` over the members. The penalty
+//!   is paid, not only tested: a wrong member that needs an echo to mimic
+//!   the true one (the extra freedom makes members less distinct) must beat
+//!   the true member's one-path residual by `x·σ̂²`, where a hard switch to
+//!   `RSS₂` would hand it the whole drop. With an echo every member pays
+//!   the same penalty, so the comparison is that of the two-path fits;
 //! - with white Gaussian noise of one variance the log-likelihood of the
 //!   detections is `−Σ RSS_θ / 2σ²` once delays and amplitudes are
 //!   maximised out (a profile likelihood), so the maximum-likelihood shape
@@ -28,8 +50,11 @@
 //! - from the next ping on, the fit uses it ([`RangingCore::shape`]
 //!   reports what was found and from which ping).
 //!
-//! Cost: at most 3 detections per ping, each `(cosine + resonator grid) ×
-//! (scan + refinement)` least-squares solves over a fixed-length region,
+//! Cost: at most 3 detections per ping, each `(cosine + resonator grid +
+//! initial template) × (scan + refinement)` least-squares solves over a
+//! fixed-length region for one path, and per member one two-path grid
+//! (`(2·search + 1) × echo delays` = 25 × 23 pairs at 40 kHz, 4 × 4 solves
+//! on sums made once per start) and its refinement (measured below),
 //! all on buffers allocated in `ShapeEstimator::new`; it runs where the
 //! core finishes a window, so it does not depend on how the stream is
 //! chunked. Firmware that knows its transducer gives
@@ -133,7 +158,8 @@ pub struct ShapeEstimate {
     /// First ping decided with it.
     pub from_ping: u64,
     /// Its summed residual over that of the initial template on the same
-    /// samples (≤ 1: how much better it explains them).
+    /// samples, both credited alike (one path or two paths plus the echo's
+    /// penalty, module doc; ≤ 1: how much better it explains them).
     pub residual_ratio: f64,
 }
 
@@ -840,5 +866,52 @@ mod tests {
                 _ => panic!("seed {seed}: {truth} → {got}"),
             }
         }
+    }
+
+    /// The estimator's cost per detection (one ping of three 10 dB
+    /// detections of 0.1 ms edges, observed 20 times from a reset), printed:
+    /// `cargo test --release --lib shape::tests::cost -- --ignored
+    /// --nocapture` (a measurement, not a check: timing depends on the
+    /// machine).
+    #[test]
+    #[ignore]
+    fn cost_per_detection() {
+        let base = Waveform::default();
+        let fs = 40_000.0;
+        let wf = base.with_envelope(Envelope::Tapered { ramp_s: 100e-6 });
+        let mut est = ShapeEstimator::new(&base, fs, 0.9999);
+        let mut rng = Rng::new(1);
+        let sigma = 0.01;
+        let amp = sigma * (2.0 * 10.0f64).sqrt();
+        let mut raws = [[0.0f32; 600]; CHANNELS];
+        let mut rec = PingRecord {
+            ping: 0,
+            emission_s: 0.0,
+            channels: [None; CHANNELS],
+        };
+        for (ch, raw) in raws.iter_mut().enumerate() {
+            let tau = 150.3 + ch as f64;
+            for (n, x) in raw.iter_mut().enumerate() {
+                *x =
+                    (amp * wf.value_at((n as f64 - tau) / fs, 0.4) + sigma * rng.gaussian()) as f32;
+            }
+            rec.channels[ch] = Some(ChannelArrival {
+                arrival_s: (tau + 3.0) / fs,
+                range_m: 0.0,
+                snr_db: 10.0,
+                phase_rad: 0.0,
+                quality: ArrivalQuality::Good,
+            });
+        }
+        let views = [0, 1, 2].map(|c| (&raws[c][..], 0i64));
+        let n = 20;
+        let t0 = std::time::Instant::now();
+        for p in 0..n {
+            rec.ping = p;
+            est.reset();
+            est.observe(&rec, views);
+        }
+        let ms = t0.elapsed().as_secs_f64() * 1e3 / (3 * n) as f64;
+        eprintln!("shape estimate: {ms:.3} ms per detection");
     }
 }
