@@ -568,10 +568,15 @@ fn best_two_path(
     let t = (reg.n0 + r1) as f64;
     let e = t + d as f64;
     let mut f = lsq(model, reg, &[t, e], true);
-    let (t2, f2) = refine(model, reg, [t, e], 2, 0, t - 1.0, t + 1.0);
+    // Both refinements keep the echo's delay inside `span`.
+    let lo = (t - 1.0).max(e - span.1);
+    let hi = (t + 1.0).min(e - span.0);
     let mut t = t;
-    if f2.rss < f.rss {
-        (t, f) = (t2, f2);
+    if lo < hi {
+        let (t2, f2) = refine(model, reg, [t, e], 2, 0, lo, hi);
+        if f2.rss < f.rss {
+            (t, f) = (t2, f2);
+        }
     }
     let lo = (e - 1.0).max(t + span.0);
     let hi = (e + 1.0).min(t + span.1);
