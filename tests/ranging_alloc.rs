@@ -4,7 +4,7 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use tracking_buoy::ranging::{RangingConfig, RangingCore};
+use tracking_buoy::ranging::{PulseShape, RangingConfig, RangingCore};
 use tracking_buoy::rng::Rng;
 use tracking_buoy::waveform::{Modulation, Waveform};
 
@@ -98,6 +98,9 @@ fn count_allocs(cfg: RangingConfig) -> u64 {
     }
     COUNTING.store(false, Ordering::SeqCst);
     assert_eq!(ALLOCS.load(Ordering::SeqCst), 0, "push allocated");
+    if cfg.pulse_shape == PulseShape::Auto {
+        assert!(core.shape().is_some(), "the shape estimate did not run");
+    }
     assert!(pings >= 15, "{pings}");
     assert!(detected >= 30, "{detected}");
     core.gated_pings()
@@ -116,6 +119,14 @@ fn push_paths_do_not_allocate() {
     assert!(count_allocs(gated) >= 2);
     count_allocs(RangingConfig {
         waveform: Waveform::default().with_ramps(100e-6),
+        ..RangingConfig::default()
+    });
+    // Learning the pulse shape (`ranging::shape`, one-path and two-path
+    // fits of every family member on the first strong detections) runs
+    // inside the push path too.
+    count_allocs(RangingConfig {
+        waveform: Waveform::default().with_ramps(100e-6),
+        pulse_shape: PulseShape::Auto,
         ..RangingConfig::default()
     });
     count_allocs(RangingConfig {

@@ -54,10 +54,15 @@
 //! initial template) × (scan + refinement)` least-squares solves over a
 //! fixed-length region for one path, and per member one two-path grid
 //! (`(2·search + 1) × echo delays` = 25 × 23 pairs at 40 kHz, 4 × 4 solves
-//! on sums made once per start) and its refinement (measured below),
-//! all on buffers allocated in `ShapeEstimator::new`; it runs where the
-//! core finishes a window, so it does not depend on how the stream is
-//! chunked. Firmware that knows its transducer gives
+//! on sums made once per start) and its refinement, all on buffers
+//! allocated in `ShapeEstimator::new`; it runs where the core finishes a
+//! window, so it does not depend on how the stream is chunked. Measured
+//! (`cargo test --release --lib shape::tests::cost -- --ignored
+//! --nocapture`): 2.7–3.3 ms per detection, 0.64–1.0 ms with one path
+//! alone (mostly the two refinements, ≈ 50 two-path solves per member);
+//! the realistic capture's 33 detections cost ≈ 0.1 s once, and its whole
+//! `analyze` run is no slower (the learnt cosine decides faster than the
+//! resonator learnt before). Firmware that knows its transducer gives
 //! [`PulseShape::Given`] and the envelope in `RangingConfig::waveform`.
 //!
 //! [`RangingCore::shape`]: super::RangingCore::shape
