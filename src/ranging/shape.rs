@@ -806,34 +806,49 @@ mod tests {
             let r = est.result().unwrap();
             // 100 (20 dB) per detection: 379 is reached after 2 pings.
             assert_eq!((r.detections, r.from_ping), (6, 2));
-            match (truth, got) {
-                (Envelope::Rectangular, Envelope::Rectangular) => {}
-                (Envelope::Rectangular, Envelope::Tapered { ramp_s }) => {
-                    assert!(ramp_s < 25e-6, "{truth} → {got}")
-                }
-                (Envelope::Tapered { ramp_s: a }, Envelope::Tapered { ramp_s: b }) => {
-                    assert!((a - b).abs() <= 25e-6, "{truth} → {got}")
-                }
-                (Envelope::Resonator { q: a }, Envelope::Resonator { q: b }) => {
-                    assert!((a - b).abs() <= 0.2 * a, "{truth} → {got}")
-                }
-                _ => panic!("{truth} → {got}"),
-            }
+            assert_near(truth, got, "");
         }
     }
 
-    /// 20 dB detections of 0.1 ms raised-cosine edges, each with an
-    /// inverted surface echo (×−0.9, 0.1–0.3 ms behind, inside the 1 ms
-    /// pulse) that the core passed as one path: the estimate is still the
-    /// cosine, within the grid's 25 µs spacing of 0.1 ms. (The one-path
-    /// estimator learnt a resonator here.)
+    /// The estimate is `truth` within the grid's spacing: raised-cosine
+    /// edges within 25 µs, Q within 20 % (its grid steps are 13–33 %).
+    fn assert_near(truth: Envelope, got: Envelope, what: &str) {
+        match (truth, got) {
+            (Envelope::Rectangular, Envelope::Rectangular) => {}
+            (Envelope::Rectangular, Envelope::Tapered { ramp_s }) => {
+                assert!(ramp_s < 25e-6, "{what}{truth} → {got}")
+            }
+            (Envelope::Tapered { ramp_s: a }, Envelope::Tapered { ramp_s: b }) => {
+                assert!((a - b).abs() <= 25e-6, "{what}{truth} → {got}")
+            }
+            (Envelope::Resonator { q: a }, Envelope::Resonator { q: b }) => {
+                assert!((a - b).abs() <= 0.2 * a, "{what}{truth} → {got}")
+            }
+            _ => panic!("{what}{truth} → {got}"),
+        }
+    }
+
+    /// 20 dB detections, each with an inverted surface echo (×−0.9,
+    /// 0.1–0.3 ms behind, inside the 1 ms pulse) that the core passed as one
+    /// path, three seeds: the estimate is still the true member, within the
+    /// clean test's tolerances ([`assert_near`]; 0.1 ms raised-cosine edges
+    /// first, then the clean test's family). The one-path estimator fails
+    /// at the first: cosine:0.1 → resonator:3.92 (seed 7).
     #[test]
     fn learns_the_shape_under_a_close_inverted_echo() {
         let base = Waveform::default();
         let fs = 40_000.0;
-        let truth = Envelope::Tapered { ramp_s: 100e-6 };
-        let wf = base.with_envelope(truth);
-        for seed in [7, 8, 9] {
+        let truths = [
+            Envelope::Tapered { ramp_s: 100e-6 },
+            Envelope::Rectangular,
+            Envelope::Tapered { ramp_s: 50e-6 },
+            Envelope::Tapered { ramp_s: 250e-6 },
+            Envelope::Resonator { q: 3.5 },
+            Envelope::Resonator { q: 8.0 },
+            Envelope::Resonator { q: 14.0 },
+        ];
+        for (truth, seed) in truths.into_iter().flat_map(|t| [7, 8, 9].map(|s| (t, s))) {
+            let wf = base.with_envelope(truth);
             let mut est = ShapeEstimator::new(&base, fs, 0.9999);
             let mut rng = Rng::new(seed);
             let sigma = 0.01;
@@ -869,12 +884,7 @@ mod tests {
                 }
             }
             let got = got.expect("an estimate after 6 detections");
-            match got {
-                Envelope::Tapered { ramp_s } => {
-                    assert!((ramp_s - 100e-6).abs() <= 25e-6, "seed {seed}: {got}")
-                }
-                _ => panic!("seed {seed}: {truth} → {got}"),
-            }
+            assert_near(truth, got, &format!("seed {seed}: "));
         }
     }
 
