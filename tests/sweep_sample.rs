@@ -56,12 +56,13 @@ struct Goal {
 // 67.49 % / 83 false / p95 5.74 m / max 19.69 m. Open and clipped are
 // unchanged.
 
-/// Open water. Measured: detection 100.00 %, 0 false, p95 3.75 cm, max
-/// 16.37 cm, RMSE/CRB 1.04.
+/// Open water. Measured: detection 100.00 %, 0 false, p95 3.58 cm, max
+/// 16.37 cm, RMSE/CRB 1.04 (p95 3.75 cm before session 11's single-path
+/// search past its upper edge, which mends full-rate rectangular draws).
 const OPEN: Levels = Levels {
     min_detection: 0.98,
     max_false_fixes: 3,
-    max_p95_m: 0.047,
+    max_p95_m: 0.045,
     max_max_m: 0.205,
     max_rmse_over_crb: 1.30,
 };
@@ -114,15 +115,16 @@ const HARBOUR: Levels = Levels {
 };
 /// Clipped (1–4× full scale, int16). Measured with the censored-data ML
 /// delay (`ranging::censored`, session 7): detection 100.00 %, 0 false, p95
-/// 2.61 cm, max 12.68 cm (a rectangular tone, which the censored fit leaves
-/// alone), RMSE/CRB (censored-data bound) 1.05; before it p95 2.97 cm,
-/// RMSE/CRB 1.40. The ratio is asserted at the goal, 1.2 (14 %
+/// 2.55 cm, max 7.70 cm, RMSE/CRB (censored-data bound) 1.05 (session
+/// 11's single-path search past its upper edge: p95 2.61 cm and max 12.68
+/// cm before, a rectangular tone at a full-rate coarse lag; before the
+/// censored fit p95 2.97 cm, RMSE/CRB 1.40). The ratio is asserted at the goal, 1.2 (14 %
 /// above the measured 1.05).
 const CLIPPED: Levels = Levels {
     min_detection: 0.98,
     max_false_fixes: 3,
-    max_p95_m: 0.0327,
-    max_max_m: 0.159,
+    max_p95_m: 0.0319,
+    max_max_m: 0.097,
     max_rmse_over_crb: 1.20,
 };
 

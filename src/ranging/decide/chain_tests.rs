@@ -519,3 +519,44 @@ fn a_96_khz_overlap_below_10_db_per_sample_is_found() {
     }
     assert!(found >= 5, "{seen:?}");
 }
+
+#[test]
+fn a_full_rate_candidate_early_on_its_lobe_still_finds_the_start() {
+    // At 96 kHz the coarse filter is the direct correlation, one lag per
+    // sample: on a strong rectangular pulse's rising lobe (a pulse long)
+    // the noise raises local maxima, and the first one above the
+    // threshold can lie most of a pulse before the start, beyond the lobe
+    // walk's half pulse. The single path's integer search then ended on
+    // its upper edge: 35 of these 40 decisions fell to the two-path model
+    // (median error 1.06 cm, largest 11.3 cm; at 6 dB single paths 10
+    // samples early passed, −17.5 cm). The search now goes on past an
+    // upper edge (`Decider::evaluate`): measured 37 of 40 single paths,
+    // median 0.31 cm, largest 3.4 cm.
+    let fs = 96_000.0;
+    let wf = Waveform::default();
+    let config = RangingConfig {
+        waveform: wf,
+        sample_rate_hz: fs,
+        ..RangingConfig::default()
+    };
+    let w = window_for(&config, 1);
+    let t0 = w.n0 as f64 + 1920.7;
+    let truth_m = 1500.0 * (t0 / fs - w.emission_s);
+    let a = amplitude(10.0);
+    let mut one_path = 0;
+    let mut errs = vec![];
+    for seed in 1..=40u64 {
+        let mut rng = Rng::new(seed);
+        let raw: Vec<f32> = (0..(0.45 * fs) as usize)
+            .map(|i| (SIGMA * rng.gaussian() + a * wf.value_at((i as f64 - t0) / fs, 0.7)) as f32)
+            .collect();
+        let (got, trace) = decide_alone(&config, &raw);
+        if trace.decided_by == Some(Hypothesis::OnePath) {
+            one_path += 1;
+        }
+        errs.push(got.map_or(f64::INFINITY, |g| (g.range_m - truth_m).abs()));
+    }
+    let worst = errs.iter().copied().fold(0.0, f64::max);
+    assert!(one_path >= 36, "{one_path} of 40 single paths");
+    assert!(worst <= 0.05, "largest error {worst} m: {errs:?}");
+}

@@ -40,7 +40,23 @@ impl Decider {
             .mask_impulses(core_a, core_b, sigma, a_coarse, self.p.outlier_k);
 
         // 1. Single path.
-        let ti = self.best_integer_lag(base, cq - reach, top.max(cq) + reach);
+        let hi = top.max(cq) + reach;
+        let mut ti = self.best_integer_lag(base, cq - reach, hi);
+        if ti == hi {
+            // The full-rate matched filter is largest on the search's
+            // upper edge: the start lies later. At full-rate coarse lags
+            // (the direct correlation, one lag per sample) the noise
+            // raises local maxima on a strong pulse's rising lobe, so the
+            // first one above the threshold can lie most of a pulse before
+            // the start, beyond the lobe walk's half pulse (`lobe_top`);
+            // a pulse's lobe peaks at its start, at most a pulse after it
+            // begins to rise. The search goes on to a pulse after the
+            // candidate (inside the loaded region: `Spans::fit_after`).
+            let far = cq + self.pulse.ds;
+            if far > hi {
+                ti = self.best_integer_lag(base, hi, far);
+            }
+        }
         if let Some(acc) = self.single(base, ti, sigma2, clipped_any, impulses > 0, mode) {
             // (Clipping caps the coarse peak and the fitted energy alike.)
             if !(clipped_any || carries_coarse_peak(self.effective_amp(&acc.fit), a_coarse)) {
