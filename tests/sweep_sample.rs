@@ -118,8 +118,8 @@ const HARBOUR: Levels = Levels {
 /// 2.55 cm, max 7.70 cm, RMSE/CRB (censored-data bound) 1.05 (session
 /// 11's single-path search past its upper edge: p95 2.61 cm and max 12.68
 /// cm before, a rectangular tone at a full-rate coarse lag; before the
-/// censored fit p95 2.97 cm, RMSE/CRB 1.40). The ratio is asserted at the goal, 1.2 (14 %
-/// above the measured 1.05).
+/// censored fit p95 2.97 cm, RMSE/CRB 1.40). The ratio is asserted at the
+/// issue's goal, 1.2 (14 % above the measured 1.05).
 const CLIPPED: Levels = Levels {
     min_detection: 0.98,
     max_false_fixes: 3,
