@@ -753,13 +753,63 @@ mod tests {
     use crate::ranging::record::ChannelArrival;
     use crate::rng::Rng;
 
-    #[allow(clippy::needless_range_loop)]
+    /// Four pings of 20 dB detections of `truth` on three channels (the
+    /// initial template's detection a few samples off the start), each
+    /// with an inverted echo ×−0.9 drawn 0.1–0.3 ms behind if `echo`,
+    /// observed by a fresh estimator from seed `seed`: the estimate (if
+    /// one was taken) and the estimator's result.
+    fn learn(truth: Envelope, seed: u64, echo: bool) -> (Option<Envelope>, Option<ShapeEstimate>) {
+        let base = Waveform::default();
+        let fs = 40_000.0;
+        let wf = base.with_envelope(truth);
+        let mut est = ShapeEstimator::new(&base, fs, 0.9999);
+        let mut rng = Rng::new(seed);
+        let sigma = 0.01;
+        let amp = sigma * (2.0 * 100.0f64).sqrt();
+        let mut got = None;
+        for ping in 0..4u64 {
+            let mut raws = [[0.0f32; 600]; CHANNELS];
+            let mut rec = PingRecord {
+                ping,
+                emission_s: 0.0,
+                channels: [None; CHANNELS],
+            };
+            for (ch, raw) in raws.iter_mut().enumerate() {
+                let tau = 150.0 + rng.uniform_in(0.0, 1.0) + ch as f64;
+                let d = if echo {
+                    rng.uniform_in(100e-6, 300e-6) * fs
+                } else {
+                    0.0
+                };
+                let phi = rng.uniform_in(0.0, 2.0 * PI);
+                for (n, x) in raw.iter_mut().enumerate() {
+                    let mut v = wf.value_at((n as f64 - tau) / fs, phi);
+                    if echo {
+                        v -= 0.9 * wf.value_at((n as f64 - tau - d) / fs, phi);
+                    }
+                    *x = (amp * v + sigma * rng.gaussian()) as f32;
+                }
+                rec.channels[ch] = Some(ChannelArrival {
+                    // The initial template's detection: a few samples off.
+                    arrival_s: (tau + 3.0) / fs,
+                    range_m: 0.0,
+                    snr_db: 20.0,
+                    phase_rad: 0.0,
+                    quality: ArrivalQuality::Good,
+                });
+            }
+            let views = [0, 1, 2].map(|c| (&raws[c][..], 0i64));
+            if let Some(w) = est.observe(&rec, views) {
+                got = Some(w.envelope);
+            }
+        }
+        (got, est.result())
+    }
+
     /// Four pings of clean 20 dB detections of each true shape: the estimate
     /// lands on (or next to) it.
     #[test]
     fn recovers_the_family_member_from_clean_detections() {
-        let base = Waveform::default();
-        let fs = 40_000.0;
         for truth in [
             Envelope::Rectangular,
             Envelope::Tapered { ramp_s: 50e-6 },
@@ -768,42 +818,9 @@ mod tests {
             Envelope::Resonator { q: 8.0 },
             Envelope::Resonator { q: 14.0 },
         ] {
-            let wf = base.with_envelope(truth);
-            let mut est = ShapeEstimator::new(&base, fs, 0.9999);
-            let mut rng = Rng::new(7);
-            let sigma = 0.01;
-            let amp = sigma * (2.0 * 100.0f64).sqrt();
-            let mut got = None;
-            for ping in 0..4u64 {
-                let mut raws = [[0.0f32; 600]; CHANNELS];
-                let mut rec = PingRecord {
-                    ping,
-                    emission_s: 0.0,
-                    channels: [None; CHANNELS],
-                };
-                for ch in 0..CHANNELS {
-                    let tau = 150.0 + rng.uniform_in(0.0, 1.0) + ch as f64;
-                    let phi = rng.uniform_in(0.0, 2.0 * PI);
-                    for (n, x) in raws[ch].iter_mut().enumerate() {
-                        *x = (amp * wf.value_at((n as f64 - tau) / fs, phi)
-                            + sigma * rng.gaussian()) as f32;
-                    }
-                    rec.channels[ch] = Some(ChannelArrival {
-                        // The initial template's detection: a few samples off.
-                        arrival_s: (tau + 3.0) / fs,
-                        range_m: 0.0,
-                        snr_db: 20.0,
-                        phase_rad: 0.0,
-                        quality: ArrivalQuality::Good,
-                    });
-                }
-                let views = [0, 1, 2].map(|c| (&raws[c][..], 0i64));
-                if let Some(w) = est.observe(&rec, views) {
-                    got = Some(w.envelope);
-                }
-            }
+            let (got, r) = learn(truth, 7, false);
             let got = got.expect("an estimate after 6 detections");
-            let r = est.result().unwrap();
+            let r = r.unwrap();
             // 100 (20 dB) per detection: 379 is reached after 2 pings.
             assert_eq!((r.detections, r.from_ping), (6, 2));
             assert_near(truth, got, "");
@@ -836,8 +853,6 @@ mod tests {
     /// at the first: cosine:0.1 → resonator:3.92 (seed 7).
     #[test]
     fn learns_the_shape_under_a_close_inverted_echo() {
-        let base = Waveform::default();
-        let fs = 40_000.0;
         let truths = [
             Envelope::Tapered { ramp_s: 100e-6 },
             Envelope::Rectangular,
@@ -848,41 +863,7 @@ mod tests {
             Envelope::Resonator { q: 14.0 },
         ];
         for (truth, seed) in truths.into_iter().flat_map(|t| [7, 8, 9].map(|s| (t, s))) {
-            let wf = base.with_envelope(truth);
-            let mut est = ShapeEstimator::new(&base, fs, 0.9999);
-            let mut rng = Rng::new(seed);
-            let sigma = 0.01;
-            let amp = sigma * (2.0 * 100.0f64).sqrt();
-            let mut got = None;
-            for ping in 0..4u64 {
-                let mut raws = [[0.0f32; 600]; CHANNELS];
-                let mut rec = PingRecord {
-                    ping,
-                    emission_s: 0.0,
-                    channels: [None; CHANNELS],
-                };
-                for (ch, raw) in raws.iter_mut().enumerate() {
-                    let tau = 150.0 + rng.uniform_in(0.0, 1.0) + ch as f64;
-                    let d = rng.uniform_in(100e-6, 300e-6) * fs;
-                    let phi = rng.uniform_in(0.0, 2.0 * PI);
-                    for (n, x) in raw.iter_mut().enumerate() {
-                        let direct = wf.value_at((n as f64 - tau) / fs, phi);
-                        let echo = wf.value_at((n as f64 - tau - d) / fs, phi);
-                        *x = (amp * (direct - 0.9 * echo) + sigma * rng.gaussian()) as f32;
-                    }
-                    rec.channels[ch] = Some(ChannelArrival {
-                        arrival_s: (tau + 3.0) / fs,
-                        range_m: 0.0,
-                        snr_db: 20.0,
-                        phase_rad: 0.0,
-                        quality: ArrivalQuality::Good,
-                    });
-                }
-                let views = [0, 1, 2].map(|c| (&raws[c][..], 0i64));
-                if let Some(w) = est.observe(&rec, views) {
-                    got = Some(w.envelope);
-                }
-            }
+            let (got, _) = learn(truth, seed, true);
             let got = got.expect("an estimate after 6 detections");
             assert_near(truth, got, &format!("seed {seed}: "));
         }
