@@ -13,20 +13,21 @@ const SECONDS: f64 = 10.0;
 
 // Measured (`cargo run --profile test --example gate_snr -- --seeds 2
 // --seconds 10`, the same seeds and lengths, default
-// `false_alarm_per_ping` 3e-5, the joint gate of session 8): at −6 dB the
-// gate detects 88.8 % (261/294) of the channel-pings, 25 of them more than
-// 0.5 m off; without it 55.1 % (162/294), 15 off. At 0 dB both detect all
+// `false_alarm_per_ping` 3e-5, the joint gate of session 8, session 11's
+// single-path search past its upper edge): at −6 dB the gate detects
+// 88.4 % (260/294) of the channel-pings, 26 of them more than 0.5 m off
+// (88.8 %, 25 before session 11); without it 55.1 % (162/294), 15 off. At 0 dB both detect all
 // 294. The 16 noise-run seeds: 394 silent windows, 0 arrivals.
 
-/// Detection with the gate at −6 dB, at least: measured 88.8 % minus 4
+/// Detection with the gate at −6 dB, at least: measured 88.4 % minus 4
 /// points.
-const MIN_GATED_DETECTION: f64 = 0.848;
+const MIN_GATED_DETECTION: f64 = 0.844;
 /// The gate's gain over the whole window at −6 dB, at least: measured
-/// 33.7 points, half of it.
-const MIN_GAIN: f64 = 0.168;
-/// Fixes more than 0.5 m off with the gate at −6 dB, at most: measured 25
+/// 33.3 points, half of it.
+const MIN_GAIN: f64 = 0.166;
+/// Fixes more than 0.5 m off with the gate at −6 dB, at most: measured 26
 /// plus 15 %, rounded up.
-const MAX_GATED_WRONG: usize = 29;
+const MAX_GATED_WRONG: usize = 30;
 
 /// The three channels of `cfg`'s capture, `frames` long.
 fn render(cfg: tracking_buoy::synth::SynthConfig, frames: usize) -> [Vec<f32>; 3] {
