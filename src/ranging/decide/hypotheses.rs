@@ -51,8 +51,9 @@ impl Decider {
             // the start, beyond the lobe walk's half pulse (`lobe_top`);
             // a pulse's lobe peaks at its start, at most a pulse after it
             // begins to rise. The search goes on to a pulse after the
-            // candidate (inside the loaded region: `Spans::fit_after`).
-            let far = cq + self.pulse.ds;
+            // candidate (`Spans::single_search_last`, inside the loaded
+            // region: `Spans::fits`).
+            let far = sp.single_search_last(cq);
             if far > hi {
                 ti = self.best_integer_lag(base, hi, far);
             }

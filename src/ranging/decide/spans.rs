@@ -123,6 +123,14 @@ impl Spans {
         (t1 - self.fit_before(), t1 + self.fit_after() - self.ds)
     }
 
+    /// The latest integer start the single path's search reaches when its
+    /// maximum sits on the upper edge of `[cq − lag_reach, top + lag_reach]`
+    /// (`Decider::evaluate`): a pulse after the candidate, where a pulse's
+    /// matched-filter lobe, rising from a pulse before its start, peaks.
+    pub fn single_search_last(&self, cq: i64) -> i64 {
+        cq + self.ds
+    }
+
     /// The single-path fit region around integer start `ti` (absolute or
     /// region-relative): its guards and the refinement's reach.
     pub fn single_region(&self, ti: i64) -> Extent {
@@ -234,9 +242,14 @@ impl Spans {
             need("samples after the window", b - hi, 0)?;
             need("region scratch", b - a, buffers.region_cap)?;
             // The single path's integer start is searched from
-            // `cq − lag_reach` to the lobe's top + `lag_reach`.
+            // `cq − lag_reach` to the lobe's top + `lag_reach`, and on to
+            // `single_search_last` past that edge.
             let top = cq + self.lobe_lags() * self.step;
-            for ti in [cq - self.lag_reach(), top + self.lag_reach()] {
+            for ti in [
+                cq - self.lag_reach(),
+                top + self.lag_reach(),
+                self.single_search_last(cq),
+            ] {
                 let (sa, sb) = self.single_region(ti);
                 need("single-path region before its candidate's", a - sa, 0)?;
                 need("single-path region after its candidate's", sb - b, 0)?;
