@@ -1306,6 +1306,80 @@ fn cholesky_solve<const N: usize>(
 /// `Σu·T_k` and `Σv·T_k` over the nuisance terms.
 pub(crate) type StartSums = [f64; 5 + 2 * TREND_TERMS];
 
+/// The [`StartSums`] (before [`GridNuisance::project`]) of a template
+/// `(hu, hv)` of `n` samples starting at region index `r`, over the
+/// samples of `y` (weights `w`, nuisance terms `trend_at`) it covers:
+/// the sums each start of a two-path grid has with itself, the samples and
+/// the nuisance (the decider's `Decider::joint_grid`, the shape
+/// estimator's two-path grid).
+#[inline]
+pub(crate) fn start_sums(
+    hu: &[f64],
+    hv: &[f64],
+    n: usize,
+    y: &[f64],
+    w: &[f64],
+    trend_at: &impl Fn(usize) -> [f64; TREND_TERMS],
+    r: usize,
+) -> StartSums {
+    let mut p = [0.0f64; 5 + 2 * TREND_TERMS];
+    for i in 0..n.min(y.len().saturating_sub(r)) {
+        let m = r + i;
+        let wm = w[m];
+        if wm == 0.0 {
+            continue;
+        }
+        let (u, v) = (hu[i], hv[i]);
+        p[0] += wm * u * u;
+        p[1] += wm * u * v;
+        p[2] += wm * v * v;
+        p[3] += wm * u * y[m];
+        p[4] += wm * v * y[m];
+        let t = trend_at(m);
+        for k in 0..TREND_TERMS {
+            p[5 + k] += wm * u * t[k];
+            p[5 + TREND_TERMS + k] += wm * v * t[k];
+        }
+    }
+    p
+}
+
+/// `[Σ w·u1·u2, Σ w·u1·v2, Σ w·v1·u2, Σ w·v1·v2]` over the slices in order
+/// (`w` = 1 when `None`: the same bits, `1·u1 = u1`): a two-path grid
+/// pair's cross sums over the overlap of its direct path `(u1, v1)` and
+/// its echo `(u2, v2)`.
+#[inline]
+pub(crate) fn lag_products(
+    w: Option<&[f64]>,
+    u1: &[f64],
+    v1: &[f64],
+    u2: &[f64],
+    v2: &[f64],
+) -> [f64; 4] {
+    let (mut cuu, mut cuv, mut cvu, mut cvv) = (0.0, 0.0, 0.0, 0.0);
+    let direct = u1.iter().zip(v1);
+    let echo = u2.iter().zip(v2);
+    match w {
+        Some(w) => {
+            for ((&wm, (&u1, &v1)), (&u2, &v2)) in w.iter().zip(direct).zip(echo) {
+                cuu += wm * u1 * u2;
+                cuv += wm * u1 * v2;
+                cvu += wm * v1 * u2;
+                cvv += wm * v1 * v2;
+            }
+        }
+        None => {
+            for ((&u1, &v1), (&u2, &v2)) in direct.zip(echo) {
+                cuu += u1 * u2;
+                cuv += u1 * v2;
+                cvu += v1 * u2;
+                cvv += v1 * v2;
+            }
+        }
+    }
+    [cuu, cuv, cvu, cvv]
+}
+
 /// The two-path grid's normal equations solved on the Schur complement of
 /// their nuisance block, which is the same for every pair of starts: it is
 /// factored once per grid, each start's sums are projected once

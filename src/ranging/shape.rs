@@ -68,7 +68,8 @@
 //! [`RangingCore::shape`]: super::RangingCore::shape
 
 use super::fit::{
-    lsq, refine, trend, GridNuisance, LsFit, PulseModel, Region, StartSums, MAX_BASIS, TREND_TERMS,
+    lag_products, lsq, refine, start_sums, trend, GridNuisance, LsFit, PulseModel, Region,
+    StartSums, MAX_BASIS, TREND_TERMS,
 };
 use super::record::{ArrivalQuality, PingRecord, CHANNELS};
 use crate::waveform::{Envelope, Waveform};
@@ -662,26 +663,7 @@ fn two_path_grid(
     }
     s.starts.clear();
     for r in lo1..=hi_r {
-        let mut p = [0.0f64; 5 + 2 * TREND_TERMS];
-        let r = r as usize;
-        for i in 0..ds.min(len.saturating_sub(r)) {
-            let m = r + i;
-            let wm = w[m];
-            if wm == 0.0 {
-                continue;
-            }
-            let (u, v) = (hu[i], hv[i]);
-            p[0] += wm * u * u;
-            p[1] += wm * u * v;
-            p[2] += wm * v * v;
-            p[3] += wm * u * y[m];
-            p[4] += wm * v * y[m];
-            let t = trend_tab[m];
-            for k in 0..TREND_TERMS {
-                p[5 + k] += wm * u * t[k];
-                p[5 + TREND_TERMS + k] += wm * v * t[k];
-            }
-        }
+        let mut p = start_sums(hu, hv, ds, y, w, &trend_at, r as usize);
         nuisance.project(&mut p);
         s.starts.push(p);
     }
@@ -712,16 +694,16 @@ fn two_path_grid(
         if tabulated {
             return lag_tab[(d - echo.0 as usize) * row_len + end];
         }
-        let mut acc = [0.0f64; 4];
-        for i in d..end {
-            let wm = w[r1 + i];
-            let (u1, v1, u2, v2) = (hu[i], hv[i], hu[i - d], hv[i - d]);
-            acc[0] += wm * u1 * u2;
-            acc[1] += wm * u1 * v2;
-            acc[2] += wm * v1 * u2;
-            acc[3] += wm * v1 * v2;
+        if d >= end {
+            return [0.0; 4];
         }
-        acc
+        lag_products(
+            Some(&w[r1 + d..r1 + end]),
+            &hu[d..end],
+            &hv[d..end],
+            &hu[..end - d],
+            &hv[..end - d],
+        )
     };
     let mut best = FAIL;
     for r1 in lo1..=hi1 {

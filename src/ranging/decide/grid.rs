@@ -3,7 +3,7 @@
 
 use super::rules::{min_echo_delay_samples, GRID_TIE};
 use super::Decider;
-use crate::ranging::fit::{trend, GridNuisance, MAX_BASIS, TREND_TERMS};
+use crate::ranging::fit::{lag_products, start_sums, trend, GridNuisance, MAX_BASIS, TREND_TERMS};
 
 /// Sums per integer path start of the two-path grid: `Σu²`, `Σuv`, `Σv²`,
 /// `Σuy`, `Σvy`, then `Σu·T_k`, `Σv·T_k` of the nuisance terms.
@@ -24,34 +24,6 @@ const TIED_PAIRS: usize = 128;
 /// Echo delays whose cross sums over a whole template the grid tabulates
 /// on the stack (a longer two-path model sums per pair: the same sums).
 const LAG_SUMS: usize = 256;
-
-/// `[Σ w·u1·u2, Σ w·u1·v2, Σ w·v1·u2, Σ w·v1·v2]` over the slices in order
-/// (`w` = 1 when `None`: the same bits, `1·u1 = u1`).
-#[inline]
-fn lag_products(w: Option<&[f64]>, u1: &[f64], v1: &[f64], u2: &[f64], v2: &[f64]) -> [f64; 4] {
-    let (mut cuu, mut cuv, mut cvu, mut cvv) = (0.0, 0.0, 0.0, 0.0);
-    let direct = u1.iter().zip(v1);
-    let echo = u2.iter().zip(v2);
-    match w {
-        Some(w) => {
-            for ((&wm, (&u1, &v1)), (&u2, &v2)) in w.iter().zip(direct).zip(echo) {
-                cuu += wm * u1 * u2;
-                cuv += wm * u1 * v2;
-                cvu += wm * v1 * u2;
-                cvv += wm * v1 * v2;
-            }
-        }
-        None => {
-            for ((&u1, &v1), (&u2, &v2)) in direct.zip(echo) {
-                cuu += u1 * u2;
-                cuv += u1 * v2;
-                cvu += v1 * u2;
-                cvv += v1 * v2;
-            }
-        }
-    }
-    [cuu, cuv, cvu, cvv]
-}
 
 impl Decider {
     /// The least-squares two-path fit of the loaded sub-region `[a, b)` at
@@ -127,28 +99,15 @@ impl Decider {
         };
         self.s.grid_sums.clear();
         for r in lo1..=hi_r {
-            let mut p = [0.0f64; GRID_SUMS];
-            for i in 0..ds {
-                let m = r as usize + i;
-                if m >= len {
-                    break;
-                }
-                let wm = w[m];
-                if wm == 0.0 {
-                    continue;
-                }
-                let (u, v) = (self.pulse.hu[i], self.pulse.hv[i]);
-                p[0] += wm * u * u;
-                p[1] += wm * u * v;
-                p[2] += wm * v * v;
-                p[3] += wm * u * y[m];
-                p[4] += wm * v * y[m];
-                let t = trend_at(m);
-                for k in 0..TREND_TERMS {
-                    p[5 + k] += wm * u * t[k];
-                    p[5 + TREND_TERMS + k] += wm * v * t[k];
-                }
-            }
+            let mut p = start_sums(
+                &self.pulse.hu,
+                &self.pulse.hv,
+                ds,
+                y,
+                w,
+                &trend_at,
+                r as usize,
+            );
             nuisance.project(&mut p);
             self.s.grid_sums.push(p);
         }
