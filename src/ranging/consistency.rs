@@ -22,9 +22,10 @@
 //! higher SNR sum. An untrusted arrival EARLIER than the trusted band wins
 //! instead if a trusted channel, decided again inside its band, confirms it
 //! with a clean (not `Marginal`) fit (first arrival first). With a single
-//! detection there is nothing to check against and it is kept. (Measured on the synthesizer's presets: this
-//! removes most single-channel false fixes in harbour noise; when two
-//! channels agree on a wrong arrival it cannot help.)
+//! detection there is nothing to check against and it is kept. (Measured
+//! on the synthesizer's presets: this removes most single-channel false
+//! fixes in harbour noise; when two channels agree on a wrong arrival it
+//! cannot help.)
 
 use super::config::RangingConfig;
 use super::decide::SHAPE_Z;
