@@ -3,7 +3,9 @@
 //! away, 2 ms 10 kHz pulse, 2 s of acquisition at 10 dB, then the SNR under
 //! test), with and without the gate. Prints detection (share of emitted
 //! channel-pings), fixes further than 0.5 m from the truth and the RMSE of
-//! the rest per SNR; then noise-only windows (the beacon silent on half the
+//! the rest per SNR, beside the bound on any per-ping detector at the
+//! gate's false-alarm probability (one told each arrival's lag,
+//! `gate_trial::known_lag`); then noise-only windows (the beacon silent on half the
 //! pings of a −6 dB track) and the false fixes in them; writes the plot
 //! `docs/figures/gate_detection.png`.
 //!
@@ -15,8 +17,9 @@
 
 use rayon::prelude::*;
 use std::path::Path;
+use tracking_buoy::ranging::gate::GateConfig;
 use tracking_buoy::sim::plot::{draw_chart, Chart, Legend, Series, Style};
-use tracking_buoy::synth::gate_trial::{run, GateScore};
+use tracking_buoy::synth::gate_trial::{known_lag, run, GateScore, KnownLagScore};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     match args.iter().position(|a| a == name) {
@@ -61,9 +64,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seeds,
         t0.elapsed().as_secs_f64()
     );
-    println!("| SNR dB | detected, no gate | with gate | >0.5 m off, no gate / gate | RMSE cm, no gate / gate | gated windows |");
-    println!("|---|---|---|---|---|---|");
-    let (mut off_pts, mut on_pts) = (Vec::new(), Vec::new());
+    // The bound on any per-ping detector at the gate's false-alarm
+    // probability: told each arrival's lag (`gate_trial::known_lag`).
+    let pfa = GateConfig::default().false_alarm_per_ping;
+    let bound_jobs: Vec<(f64, u64)> = snrs
+        .iter()
+        .flat_map(|&s| (0..seeds).map(move |k| (s, k)))
+        .collect();
+    // ... and at the goal's own rate (1 false fix per 10 000 windows).
+    const GOAL_PFA: f64 = 1e-4;
+    let bounds: Vec<((f64, u64), [KnownLagScore; 2])> = bound_jobs
+        .par_iter()
+        .map(|&(s, k)| {
+            let a = known_lag(1000 + k, s, seconds, pfa)?;
+            let b = known_lag(1000 + k, s, seconds, GOAL_PFA)?;
+            Ok(((s, k), [a, b]))
+        })
+        .collect::<Result<_, tracking_buoy::synth::gate_trial::GateTrialError>>()?;
+    let bound_at = |snr: f64, i: usize| {
+        let mut t = KnownLagScore::default();
+        for (_, b) in bounds.iter().filter(|((s, _), _)| *s == snr) {
+            t.add(&b[i]);
+        }
+        t
+    };
+    println!("| SNR dB | detected, no gate | with gate | known lag at {pfa:.0e} / at {GOAL_PFA:.0e} (bound, pings) | >0.5 m off, no gate / gate | RMSE cm, no gate / gate | gated windows |");
+    println!("|---|---|---|---|---|---|---|");
+    let (mut off_pts, mut on_pts, mut bound_pts) = (Vec::new(), Vec::new(), Vec::new());
     let at = |snr: f64, gate: bool| {
         let mut t = GateScore::default();
         for (_, s) in scores
@@ -76,15 +103,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut goals_met = true;
     for &s in &snrs {
-        let (a, b) = (at(s, false), at(s, true));
+        let (a, b, o, g) = (at(s, false), at(s, true), bound_at(s, 0), bound_at(s, 1));
         println!(
-            "| {s:.1} | {:.1} % ({}/{}) | {:.1} % ({}/{}) | {} / {} | {:.1} / {:.1} | {} |",
+            "| {s:.1} | {:.1} % ({}/{}) | {:.1} % ({}/{}) | {:.1} % / {:.1} % ({}) | {} / {} | {:.1} / {:.1} | {} |",
             100.0 * a.detection(),
             a.detected,
             a.expected,
             100.0 * b.detection(),
             b.detected,
             b.expected,
+            100.0 * o.detection(),
+            100.0 * g.detection(),
+            o.pings,
             a.wrong,
             b.wrong,
             100.0 * a.rmse_m(),
@@ -93,6 +123,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         off_pts.push((s, 100.0 * a.detection()));
         on_pts.push((s, 100.0 * b.detection()));
+        bound_pts.push((s, 100.0 * o.detection()));
         if (s == -6.0 && b.detection() < 0.95) || (s == -9.0 && b.detection() < 0.60) {
             goals_met = false;
         }
@@ -153,6 +184,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 points: on_pts,
                 color: 1,
                 style: Style::Markers,
+            },
+            Series {
+                label: format!("bound: arrival lag known (pings, {pfa:.0e})"),
+                points: bound_pts,
+                color: 2,
+                style: Style::Line,
             },
         ],
         equal_aspect: false,

@@ -13,21 +13,22 @@ const SECONDS: f64 = 10.0;
 
 // Measured (`cargo run --profile test --example gate_snr -- --seeds 2
 // --seconds 10`, the same seeds and lengths, default
-// `false_alarm_per_ping` 3e-5, the joint gate of session 8, session 11's
-// single-path search past its upper edge): at −6 dB the gate detects
-// 88.4 % (260/294) of the channel-pings, 26 of them more than 0.5 m off
-// (88.8 %, 25 before session 11); without it 55.1 % (162/294), 15 off. At 0 dB both detect all
-// 294. The 16 noise-run seeds: 394 silent windows, 0 arrivals.
+// `false_alarm_per_ping` 3e-5, the joint gate of session 8 with session
+// 12's first-exceedance threshold, `ranging::scan_tail`): at −6 dB the gate
+// detects 95.6 % (281/294) of the channel-pings, 29 of them more than
+// 0.5 m off (88.4 %, 26 off with the union bound of sessions 8–11);
+// without it 55.1 % (162/294), 15 off. At 0 dB both detect all 294. The 16
+// noise-run seeds: 394 silent windows, 0 arrivals.
 
-/// Detection with the gate at −6 dB, at least: measured 88.4 % minus 4
+/// Detection with the gate at −6 dB, at least: measured 95.6 % minus 4
 /// points.
-const MIN_GATED_DETECTION: f64 = 0.844;
+const MIN_GATED_DETECTION: f64 = 0.916;
 /// The gate's gain over the whole window at −6 dB, at least: measured
-/// 33.3 points, half of it.
-const MIN_GAIN: f64 = 0.166;
-/// Fixes more than 0.5 m off with the gate at −6 dB, at most: measured 26
+/// 40.5 points, half of it.
+const MIN_GAIN: f64 = 0.20;
+/// Fixes more than 0.5 m off with the gate at −6 dB, at most: measured 29
 /// plus 15 %, rounded up.
-const MAX_GATED_WRONG: usize = 30;
+const MAX_GATED_WRONG: usize = 34;
 
 /// The three channels of `cfg`'s capture, `frames` long.
 fn render(cfg: tracking_buoy::synth::SynthConfig, frames: usize) -> [Vec<f32>; 3] {
@@ -198,8 +199,9 @@ fn a_dead_channel_leaves_the_gate_to_the_other_two() {
     assert!(gated > 0, "the gate never opened");
     assert_eq!(on[2], 0);
     assert_eq!(off[2], 0);
-    // Measured: 8 + 8 of the 2 × 98 pings without the gate, 49 + 49 with
-    // it (before session 8's dead-channel rule the gate gave up on the
-    // ping: 8 + 8). At least half that gain.
-    assert!(on[0] + on[1] >= off[0] + off[1] + 41, "{on:?} vs {off:?}");
+    // Measured: 8 + 8 of the 2 × 98 pings without the gate, 57 + 57 with
+    // it (49 + 49 with the union bound of sessions 8–11; before session 8's
+    // dead-channel rule the gate gave up on the ping: 8 + 8). At least half
+    // that gain.
+    assert!(on[0] + on[1] >= off[0] + off[1] + 49, "{on:?} vs {off:?}");
 }

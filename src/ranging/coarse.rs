@@ -163,6 +163,50 @@ impl Coarse {
         }
     }
 
+    /// The intensity correlation of two adjacent outputs under white noise,
+    /// `ρ = |r|²` with `r = Σᵢ h[i+1]·conj(h[i]) / Σᵢ |h[i]|²` the complex
+    /// correlation of the filter's taps `h` one lag apart (the baseband taps
+    /// as the filter uses them, constant or not; the direct filter's
+    /// `u + jv`, whose output is circular but for the tiny `Σ w²` of a tone
+    /// many periods long). For circular complex Gaussian outputs of unit
+    /// power, two adjacent powers are then a bivariate exponential with
+    /// correlation `ρ` (the track gate's threshold, `gate::JointTail`).
+    /// 0 for a single tap.
+    pub fn adjacent_lag_correlation(&self) -> f64 {
+        let taps: Vec<(f64, f64)> = match self {
+            Coarse::Quadrature {
+                h_re,
+                h_im,
+                constant,
+                ..
+            } => match constant {
+                Some((cr, ci)) => vec![(*cr as f64, *ci as f64); h_re.len()],
+                None => h_re
+                    .iter()
+                    .zip(h_im)
+                    .map(|(&r, &i)| (r as f64, i as f64))
+                    .collect(),
+            },
+            Coarse::Direct { u, v } => u
+                .iter()
+                .zip(v)
+                .map(|(&r, &i)| (r as f64, i as f64))
+                .collect(),
+        };
+        let energy: f64 = taps.iter().map(|(r, i)| r * r + i * i).sum();
+        if energy.is_nan() || energy <= 0.0 {
+            return 0.0;
+        }
+        let (mut re, mut im) = (0.0, 0.0);
+        for w in taps.windows(2) {
+            let ((ar, ai), (br, bi)) = (w[0], w[1]);
+            // h[i+1]·conj(h[i])
+            re += br * ar + bi * ai;
+            im += bi * ar - br * ai;
+        }
+        ((re * re + im * im) / (energy * energy)).min(1.0)
+    }
+
     /// Raw samples one output reads, starting at its lag.
     pub fn span(&self) -> usize {
         match self {

@@ -253,6 +253,7 @@ impl RangingCore {
         let max_chunk = BLOCK / step as usize + 2;
         let scratch = coarse.scratch_len(max_chunk);
         let fp = first_ping(&config);
+        let memory = Memory::new(&config, &coarse);
         let mut core = RangingCore {
             window: window_for(&config, fp),
             first_ping: fp,
@@ -270,7 +271,7 @@ impl RangingCore {
             carry: [0.0; CHANNELS],
             carry_len: 0,
             max_chunk,
-            memory: Memory::default(),
+            memory,
             shape,
             initial_waveform: config.waveform,
             unit,
@@ -329,7 +330,10 @@ impl RangingCore {
         self.frames = 0;
         self.window = window_for(&self.config, self.first_ping);
         self.carry_len = 0;
-        self.memory = Memory::default();
+        self.memory = Memory {
+            tail: self.memory.tail,
+            ..Memory::default()
+        };
         if let Some(est) = &mut self.shape {
             est.reset();
             self.config.waveform = self.initial_waveform;

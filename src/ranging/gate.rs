@@ -43,15 +43,26 @@
 //! **The threshold**, from the detector's noise-only statistic: the coarse
 //! power over its noise mean of complex Gaussian noise is exponential with
 //! mean 1 (χ²(2)/2), so the sum over the three channels at one range is
-//! Gamma(3), tail `Q₃(t) = e^(−t)(1 + t + t²/2)`. By the union bound over
-//! the `Q` ranges, the joint threshold `t_J` solves `Q·Q₃(t_J) = P_fa`, the
-//! gate's `false_alarm_per_ping` ([`GateConfig`]). The cells are counted
-//! as the gate's lags, not as "independent cells" of one pulse length: the
-//! matched filter of an envelope with a sharp edge has a correlation with
-//! a cusp, whose maximum over an interval exceeds a high threshold far
-//! more often than `W/L + 1` cells would (measured for the first gate:
-//! 2.3 % false fixes per gated noise window with that count at a 1e-4
-//! design; with the lag count the bound held).
+//! Gamma(3), tail `Q₃(t) = e^(−t)(1 + t + t²/2)`. The gate takes the largest
+//! sum over `Q` consecutive ranges, each one coarse lag on from the last on
+//! every channel; the joint threshold `t_J` solves `B(t_J) = P_fa`, the
+//! gate's `false_alarm_per_ping` ([`GateConfig`]), with `B` the
+//! first-exceedance bound of `ranging::scan_tail`:
+//! `B(t) = Q₃(t) + (Q − 1)·P(X_{i−1} ≤ t < X_i)`, the scan's maximum
+//! exceeding `t` only where the sequence crosses it upward (or at its
+//! first range). The crossing probability comes from the correlation of
+//! adjacent lags, fixed by the coarse filter's own taps
+//! (`Coarse::adjacent_lag_correlation`: 0.98 for a 2 ms resonator:8 pulse
+//! at 40 kHz), so the bound counts each excursion once. The union bound
+//! `Q·Q₃(t)` that sessions 5–11 used counts an excursion once per lag it
+//! spans, 2–3× too often for a pulse 20 lags long: for the gate of the
+//! trial's −6 dB row (Q = 20, 3e-5) it set `t_J` = 18.68 where the
+//! first-exceedance bound sets 17.40, for the same probability. The cells are the gate's lags, not "independent cells" of
+//! one pulse length: the matched filter of an envelope with a sharp edge has
+//! a correlation with a cusp, whose maximum over an interval exceeds a high
+//! threshold far more often than `W/L + 1` cells would (measured for the
+//! first gate: 2.3 % false fixes per gated noise window with that count at
+//! a 1e-4 design); the first-exceedance bound needs no such count.
 //!
 //! **The channels of a fix.** Above `t_J`, each channel is decided (single
 //! path, `Decider::decide_gated`) in a band around its arrival at the best
@@ -82,6 +93,7 @@ use super::config::RangingConfig;
 use super::consistency;
 use super::decide::Window;
 use super::record::{PingRecord, CHANNELS};
+use super::scan_tail::ScanTail;
 use super::RangingError;
 
 /// Gaussian prediction error beyond `GATE_SIGMAS·σ` with probability 1e-3
@@ -128,9 +140,12 @@ pub struct GateConfig {
     /// False-alarm probability of one gated ping in noise alone (a fix made
     /// of noise), from which the gate's threshold is derived. Default
     /// 3e-5: a third of issue 8 item 6's "at most 1 false fix per 10 000
-    /// noise-only windows" (the union bound the threshold comes from was
-    /// measured tight for the first gate: a 1e-4 design gave 3 windows
-    /// with a fix in 29 416).
+    /// noise-only windows". The first-exceedance bound the threshold
+    /// solves (`ranging::scan_tail`) is nearly exact at the thresholds a
+    /// gate uses (0.8 of its value measured on the coarse filter), so the
+    /// rest of the goal is left to what the bound does not cover: the
+    /// noise level's estimate and the whole-window decision after a gate
+    /// that found nothing.
     pub false_alarm_per_ping: f64,
 }
 
@@ -220,21 +235,6 @@ pub(crate) fn gamma_tail(k: u32, t: f64) -> f64 {
         sum += term;
     }
     (-t).exp() * sum
-}
-
-/// The `t` with `gamma_tail(k, t) = p` (bisection, 100 fixed steps: exact
-/// to f64 and deterministic).
-pub(crate) fn gamma_tail_inverse(k: u32, p: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0f64, 800.0f64);
-    for _ in 0..100 {
-        let mid = 0.5 * (lo + hi);
-        if gamma_tail(k, mid) > p {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
 }
 
 /// The floor a channel's statistic (coarse power over its noise mean, its
@@ -340,7 +340,13 @@ impl Track {
 
     /// The gate of window `w`, when a trusted track exists: `step` the
     /// samples per coarse lag.
-    pub fn band(&self, w: &Window, config: &RangingConfig, step: i64) -> Option<GateBand> {
+    pub fn band(
+        &self,
+        w: &Window,
+        config: &RangingConfig,
+        step: i64,
+        tail: &ScanTail,
+    ) -> Option<GateBand> {
         if !config.gate.enabled || !self.trusted() {
             return None;
         }
@@ -374,7 +380,7 @@ impl Track {
             offset_sigma_m: self
                 .offset_var_at(w.ping, config)
                 .map(|v| v.max(0.0).sqrt()),
-            joint_ratio: [2, 3].map(|k| gamma_tail_inverse(k, pfa / cells)),
+            joint_ratio: [2, 3].map(|k| tail.threshold(k, cells, pfa)),
             cells,
         })
     }
@@ -553,12 +559,13 @@ mod tests {
 
     #[test]
     fn gamma_tail_inverts() {
+        let union = ScanTail::default();
         for &p in &[1e-2, 1e-5, 1e-9] {
-            let t = gamma_tail_inverse(3, p);
+            let t = union.threshold(3, 1.0, p);
             assert!((gamma_tail(3, t) / p - 1.0).abs() < 1e-9);
         }
         // One channel: the exponential's own tail.
-        assert!((gamma_tail_inverse(1, 1e-4) - 1e4f64.ln()).abs() < 1e-9);
+        assert!((union.threshold(1, 1.0, 1e-4) - 1e4f64.ln()).abs() < 1e-9);
     }
 
     #[test]
@@ -615,7 +622,7 @@ mod tests {
         let mut t = Track::default();
         let ev = |s: f32| 10f64.powf(s as f64 / 10.0) * 40.0;
         for k in 0..3u64 {
-            assert!(t.band(&window(k), &cfg, 4).is_none());
+            assert!(t.band(&window(k), &cfg, 4, &ScanTail::default()).is_none());
             let r = 50.0 + 0.3 * k as f64;
             t.observe(
                 &rec(k, [Some(r), Some(r + 0.2), Some(r - 0.1)]),
@@ -624,7 +631,9 @@ mod tests {
                 ev,
             );
         }
-        let g = t.band(&window(3), &cfg, 4).expect("trusted");
+        let g = t
+            .band(&window(3), &cfg, 4, &ScanTail::default())
+            .expect("trusted");
         // Each channel's predicted range: the track's plus its offset.
         for (ch, d) in [0.0, 0.2, -0.1].into_iter().enumerate() {
             let r = 50.9 + d;
@@ -637,12 +646,21 @@ mod tests {
         // Narrow: far fewer track ranges than the window's 2000 lags.
         assert!(g.cells < 40.0, "{}", g.cells);
         // The joint threshold keeps the ping's false-alarm probability over
-        // the ranges searched, below the window's three channels at 13 dB
-        // (20 each) and above their noise mean (3).
+        // the ranges searched (here by the union bound), below the window's
+        // three channels at 13 dB (20 each) and above their noise mean (3).
         let pfa = cfg.gate.false_alarm_per_ping;
         for (k, t) in [(2, g.joint_ratio[0]), (3, g.joint_ratio[1])] {
             assert!((g.cells * gamma_tail(k, t) / pfa - 1.0).abs() < 1e-6);
         }
+        // With the coarse filter's correlation (a 2 ms rectangle's 20 lags
+        // a pulse), the first-exceedance bound: lower thresholds, at the
+        // same probability.
+        let tail = ScanTail::new(0.95f64.powi(2));
+        let h = t.band(&window(3), &cfg, 4, &tail).expect("trusted");
+        for k in 0..2 {
+            assert!(h.joint_ratio[k] < g.joint_ratio[k] - 0.3, "{h:?} {g:?}");
+        }
+        assert!((tail.scan_tail(3, h.cells, h.joint_ratio[1]) / pfa - 1.0).abs() < 1e-6);
         assert!(g.joint_ratio[1] < 60.0 && g.joint_ratio[1] > 3.0);
         assert!(g.joint_ratio[0] < g.joint_ratio[1] && g.joint_ratio[0] > 2.0);
         for k in 3..13u64 {
@@ -668,7 +686,9 @@ mod tests {
                 ev,
             );
         }
-        let g = t.band(&window(4), &cfg, 4).expect("trusted");
+        let g = t
+            .band(&window(4), &cfg, 4, &ScanTail::default())
+            .expect("trusted");
         assert!(g.offset_sigma_m[2] * g.offset_sigma_m[2] < prior / 10.0);
         // Channel 2 sits 0.3 m before channel 0 (the track's gauge is the
         // first fix's mean): within its measured error.

@@ -18,12 +18,14 @@
 //! channels. A gate that finds no fix leaves the window to steps 1–3 as
 //! without a gate. Then the track takes the ping.
 
+use super::coarse::Coarse;
 use super::combine::Combiner;
 use super::config::RangingConfig;
 use super::consistency;
 use super::decide::{Band, Decider, View, Window};
 use super::gate::{self, GateBand, Track};
 use super::record::{ChannelArrival, PingRecord, CHANNELS};
+use super::scan_tail::ScanTail;
 
 /// What one ping's decision carries over to the next.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -36,6 +38,24 @@ pub(crate) struct Memory {
     pub track: Track,
     /// Windows decided inside a track gate so far.
     pub gated: u64,
+    /// The false-alarm bound the gate's threshold solves (`scan_tail`):
+    /// tabulated for the coarse filter's adjacent-lag correlation when the
+    /// gate is on, the union bound otherwise.
+    pub tail: ScanTail,
+}
+
+impl Memory {
+    /// A fresh memory for a stream of `config` through `coarse`.
+    pub fn new(config: &RangingConfig, coarse: &Coarse) -> Memory {
+        Memory {
+            tail: if config.gate.enabled {
+                ScanTail::new(coarse.adjacent_lag_correlation())
+            } else {
+                ScanTail::default()
+            },
+            ..Memory::default()
+        }
+    }
 }
 
 /// Decides window `w` on the three channels' `views`.
@@ -53,11 +73,14 @@ pub(crate) fn decide_ping(
         emission_s: w.emission_s,
         channels: [None; CHANNELS],
     };
-    let gated = memory.track.band(w, config, decider.step()).map(|g| {
-        memory.gated += 1;
-        gated_fix(decider, views, w, &prev, &g, config, &mut rec);
-        rec.detected_count() >= 2
-    });
+    let gated = memory
+        .track
+        .band(w, config, decider.step(), &memory.tail)
+        .map(|g| {
+            memory.gated += 1;
+            gated_fix(decider, views, w, &prev, &g, config, &mut rec);
+            rec.detected_count() >= 2
+        });
     if gated != Some(true) {
         rec.channels = [None; CHANNELS];
         for ch in 0..CHANNELS {

@@ -71,7 +71,7 @@ pub fn process(
         .collect();
     let mut test = Vec::with_capacity(FrontEnd::test_scratch_len());
     let mut combiner = Combiner::new(config, &decider);
-    let mut memory = Memory::default();
+    let mut memory = Memory::new(config, &coarse);
     let mut out = Vec::new();
     let mut k = first_ping(config);
     loop {

@@ -187,3 +187,128 @@ pub fn run(
     }
     Ok(s)
 }
+
+/// What the known-lag detector ([`known_lag`]) found over the scored pings.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct KnownLagScore {
+    /// Emitted pings scored.
+    pub pings: usize,
+    /// Of those, detected.
+    pub detected: usize,
+}
+
+impl KnownLagScore {
+    /// Adds `other`'s counts.
+    pub fn add(&mut self, other: &KnownLagScore) {
+        self.pings += other.pings;
+        self.detected += other.detected;
+    }
+
+    /// Share of the emitted pings detected.
+    pub fn detection(&self) -> f64 {
+        self.detected as f64 / self.pings.max(1) as f64
+    }
+}
+
+/// Noise-only lags per channel and ping that set the known-lag detector's
+/// noise level: 5 ms apart, before the arrival (the previous ping's echoes
+/// have died out 150 ms earlier).
+const NOISE_LAGS: usize = 16;
+/// Their spacing, s.
+const NOISE_LAG_SPACING_S: f64 = 5e-3;
+
+/// The bound on any per-ping detector at false-alarm probability `pfa`
+/// on the trial's capture at `snr_db` (after the acquisition, which it
+/// does not need): a detector told each channel's true arrival time (and
+/// Doppler), not its amplitude or phase. Its statistic is the channels'
+/// sum of `|⟨x, w⟩|²` over its noise mean, `w` the pulse's complex template
+/// (`value_at` at phases 0 and π/2) at the true arrival: Gamma(3) in noise
+/// alone, so its threshold solves `Q₃(t) = pfa` (one cell: no lag
+/// searched), and by the Neyman–Pearson lemma for a pulse of unknown phase
+/// on each channel no test at that `pfa` that searches lags, as a track
+/// gate must, detects more. The noise mean is the statistic's average at
+/// `NOISE_LAGS` noise-only lags per channel and ping.
+pub fn known_lag(
+    seed: u64,
+    snr_db: f64,
+    seconds: f64,
+    pfa: f64,
+) -> Result<KnownLagScore, GateTrialError> {
+    let cfg = config(seed, snr_db, 0.0);
+    let mut synth = CaptureSynth::new(cfg).map_err(GateTrialError::Synth)?;
+    let fs = cfg.sample_rate_hz;
+    let total = super::frames_for(ACQUISITION_S + seconds, fs) as usize;
+    let mut x = [vec![0f32; total], vec![0f32; total], vec![0f32; total]];
+    let mut truths = Vec::new();
+    {
+        let [a, b, c] = &mut x;
+        synth
+            .render(a, b, c, &mut |t| truths.push(*t))
+            .map_err(GateTrialError::Synth)?;
+    }
+    let wf = cfg.waveform;
+    let support = (wf.support_s() * fs).ceil() as i64 + 2;
+    // |⟨x, w⟩|² for the pulse starting at `start_s` (time scale `scale`).
+    let stat = |ch: usize, start_s: f64, scale: f64| -> Option<f64> {
+        let n0 = (start_s * fs).floor() as i64;
+        if n0 < 0 || n0 + support >= total as i64 {
+            return None;
+        }
+        let (mut re, mut im) = (0.0, 0.0);
+        for n in n0..n0 + support {
+            let t = (n as f64 / fs - start_s) * scale;
+            let s = x[ch][n as usize] as f64;
+            re += s * wf.value_at(t, 0.0);
+            im += s * wf.value_at(t, core::f64::consts::FRAC_PI_2);
+        }
+        Some(re * re + im * im)
+    };
+    let first_scored = (ACQUISITION_S / cfg.interval_s).round() as u64;
+    let scored: Vec<_> = truths
+        .iter()
+        .filter(|t| t.ping >= first_scored && t.emitted)
+        .collect();
+    // The noise mean per channel.
+    let mut noise = [0.0; 3];
+    for (ch, level) in noise.iter_mut().enumerate() {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for t in &scored {
+            for j in 1..=NOISE_LAGS {
+                let at = t.channels[ch].arrival_s - j as f64 * NOISE_LAG_SPACING_S;
+                if let Some(p) = stat(ch, at, 1.0) {
+                    sum += p;
+                    n += 1;
+                }
+            }
+        }
+        *level = sum / n.max(1) as f64;
+    }
+    // Q₃(t) = pfa, by bisection (Q₃ falls with t).
+    let (mut lo, mut hi) = (0.0f64, 800.0f64);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if crate::ranging::gate::gamma_tail(3, mid) > pfa {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let threshold = 0.5 * (lo + hi);
+    let mut score = KnownLagScore::default();
+    for t in &scored {
+        let mut sum = 0.0;
+        let mut whole = true;
+        for (ch, level) in noise.iter().enumerate() {
+            let c = &t.channels[ch];
+            match stat(ch, c.arrival_s, c.time_scale) {
+                Some(p) => sum += p / level,
+                None => whole = false,
+            }
+        }
+        if whole {
+            score.pings += 1;
+            score.detected += usize::from(sum >= threshold);
+        }
+    }
+    Ok(score)
+}
