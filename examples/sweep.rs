@@ -23,8 +23,8 @@
 
 use std::io::Write;
 use tracking_buoy::synth::sweep::{
-    run_parallel, run_scenario, summarize, worst_first, ClassSummary, PulseShape, ScenarioScore,
-    SweepClass, SweepScenario, CLASSES,
+    p95_against_bound, run_parallel, run_scenario, summarize, worst_first, ClassSummary,
+    PulseShape, ScenarioScore, SweepClass, SweepScenario, CLASSES,
 };
 
 /// `println!` that ends the program quietly when stdout is closed (the
@@ -264,6 +264,44 @@ fn main() {
                 .filter(|r| matches!(r.0.shape, PulseShape::Resonator { .. })),
         ),
     );
+    // The p95 each class reaches against the one its bound allows (issue 8
+    // states p95 ≤ 3 cm for shallow, overhead and harbour): over the fixes
+    // of the shaped pulses, whose bound is finite.
+    out!();
+    out!("p95 against the bound (shaped pulses; an unbiased estimator at each scenario's CRB):");
+    out!(
+        "| {:<17} | {:>6} | {:>9} | {:>13} |",
+        "class",
+        "fixes",
+        "p95 cm",
+        "at bound cm"
+    );
+    out!("|{:-<19}|{:-<8}|{:-<11}|{:-<15}|", "", "", "", "");
+    let bound_row = |name: &str, sel: &[&(SweepScenario, ScenarioScore)]| {
+        if let Some(b) = p95_against_bound(sel.iter().copied()) {
+            out!(
+                "| {:<17} | {:>6} | {:>9.2} | {:>13.2} |",
+                name,
+                b.fixes,
+                b.p95_m * 100.0,
+                b.p95_at_bound_m * 100.0
+            );
+        }
+    };
+    for class in CLASSES {
+        let sel: Vec<_> = rows.iter().filter(|r| r.0.class == class).collect();
+        bound_row(class.name(), &sel);
+        if matches!(class, SweepClass::Shallow | SweepClass::Harbour) {
+            for (label, keep) in [("stated", true), ("outside", false)] {
+                let part: Vec<_> = sel
+                    .iter()
+                    .copied()
+                    .filter(|r| stated_delays(&r.1) == keep)
+                    .collect();
+                bound_row(&format!("{} {label}", class.name()), &part);
+            }
+        }
+    }
     if let Some((path, file)) = scores {
         if let Err(e) = write_scores(file, &rows) {
             eprintln!("sweep: {path}: {e}");

@@ -679,6 +679,63 @@ pub fn summarize<'a>(
     out
 }
 
+/// The p95 a class reaches against the p95 its bound allows, over the
+/// fixes of its scenarios with a finite bound (the shaped pulses).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundP95 {
+    /// Fixes of scenarios with a finite CRB.
+    pub fixes: usize,
+    /// Their measured 95th percentile of |error|, m.
+    pub p95_m: f64,
+    /// The 95th percentile of |error| an unbiased estimator at each
+    /// scenario's bound would give them: the `x` with
+    /// `(1/n)·Σᵢ 2·(1 − Φ(x/σᵢ)) = 0.05`, `σᵢ` the CRB of fix `i`'s
+    /// scenario (a mixture of zero-mean Gaussians at the bound), m.
+    pub p95_at_bound_m: f64,
+}
+
+/// [`BoundP95`] of `rows` (any subset); `None` without a finite bound.
+pub fn p95_against_bound<'a>(
+    rows: impl Iterator<Item = &'a (SweepScenario, ScenarioScore)>,
+) -> Option<BoundP95> {
+    let mut abs = Vec::new();
+    let mut sigmas = Vec::new();
+    for (_, s) in rows {
+        if s.crb_m.is_finite() && s.crb_m > 0.0 {
+            abs.extend(s.errors_m.iter().map(|e| e.abs()));
+            sigmas.extend(core::iter::repeat(s.crb_m).take(s.errors_m.len()));
+        }
+    }
+    if abs.is_empty() {
+        return None;
+    }
+    abs.sort_by(f64::total_cmp);
+    let n = sigmas.len() as f64;
+    let tail = |x: f64| {
+        sigmas
+            .iter()
+            .map(|&sd| crate::ranging::crb::erfc(x / (sd * core::f64::consts::SQRT_2)))
+            .sum::<f64>()
+            / n
+    };
+    // The mixture's two-sided tail falls from 1 at 0; bisect for 0.05
+    // between 0 and 3 of the largest σ (each tail is below 0.003 there).
+    let (mut lo, mut hi) = (0.0, 3.0 * sigmas.iter().cloned().fold(0.0, f64::max));
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if tail(mid) > 0.05 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(BoundP95 {
+        fixes: abs.len(),
+        p95_m: p95_of_sorted(&abs),
+        p95_at_bound_m: 0.5 * (lo + hi),
+    })
+}
+
 /// Ranks scenarios worst first: false and invented fixes, then missed
 /// channel-pings, then the largest error.
 pub fn worst_first(rows: &mut [(SweepScenario, ScenarioScore)]) {
@@ -693,6 +750,39 @@ pub fn worst_first(rows: &mut [(SweepScenario, ScenarioScore)]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_p95_at_the_bound_is_the_gaussian_quantile() {
+        // One bound: 1.96 σ. Two equal halves at σ and 3σ: the mixture's.
+        let row = |crb_m: f64, n: usize| {
+            let sc = SweepScenario::draw(1, 0);
+            let s = ScenarioScore {
+                errors_m: vec![0.0; n],
+                fix_at: vec![(0, 0); n],
+                expected: n,
+                detected: n,
+                false_fixes: 0,
+                invented: 0,
+                silent: 0,
+                crb_m,
+                surface_delay_s: None,
+                bottom_delay_s: None,
+            };
+            (sc, s)
+        };
+        let one = [row(0.01, 100)];
+        let b = p95_against_bound(one.iter()).unwrap();
+        assert!((b.p95_at_bound_m / 0.01 - 1.959964).abs() < 1e-5, "{b:?}");
+        let two = [row(0.01, 100), row(0.03, 100), row(f64::INFINITY, 50)];
+        let b = p95_against_bound(two.iter()).unwrap();
+        assert_eq!(b.fixes, 200);
+        let tail = |x: f64| {
+            0.5 * crate::ranging::crb::erfc(x / (0.01 * core::f64::consts::SQRT_2))
+                + 0.5 * crate::ranging::crb::erfc(x / (0.03 * core::f64::consts::SQRT_2))
+        };
+        assert!((tail(b.p95_at_bound_m) - 0.05).abs() < 1e-9);
+        assert!(p95_against_bound([row(f64::INFINITY, 5)].iter()).is_none());
+    }
 
     #[test]
     fn draws_are_reproducible_valid_and_within_the_stated_ranges() {
