@@ -230,25 +230,33 @@ fn crossing(k: u32, rho: f64, t: f64) -> f64 {
     let kf = f64::from(k);
     let sigma = ((1.0 - rho) * (2.0 * t + kf)).sqrt();
     let lo = (t - 20.0 * sigma - kf).max(0.0);
-    let h = (t - lo) / SIMPSON_INTERVALS as f64;
-    let ln_gk = ln_factorial(kf - 1.0);
-    let density = |x: f64| {
-        if x <= 0.0 {
-            return 0.0;
-        }
-        ((kf - 1.0) * x.ln() - x - ln_gk).exp()
-    };
+    simpson(lo, t, SIMPSON_INTERVALS, |x| {
+        gamma_density(k, x) * exceed_given(k, rho, t, x)
+    })
+}
+
+/// The Gamma(`k`, 1) density at `x` (0 for `x ≤ 0`).
+fn gamma_density(k: u32, x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    let kf = f64::from(k);
+    ((kf - 1.0) * x.ln() - x - ln_factorial(kf - 1.0)).exp()
+}
+
+/// Composite Simpson's rule for `f` over `[lo, hi]`, `n` (even) intervals.
+fn simpson(lo: f64, hi: f64, n: usize, f: impl Fn(f64) -> f64) -> f64 {
+    let h = (hi - lo) / n as f64;
     let mut sum = 0.0;
-    for i in 0..=SIMPSON_INTERVALS {
-        let x = lo + i as f64 * h;
-        let w = if i == 0 || i == SIMPSON_INTERVALS {
+    for i in 0..=n {
+        let w = if i == 0 || i == n {
             1.0
         } else if i % 2 == 1 {
             4.0
         } else {
             2.0
         };
-        sum += w * density(x) * exceed_given(k, rho, t, x);
+        sum += w * f(lo + i as f64 * h);
     }
     sum * h / 3.0
 }
@@ -292,27 +300,9 @@ mod tests {
         // ∫ f_k(x)·P(Y > t | x) dx over all x is Q_k(t): integrate the
         // conditional over [0, 80] and compare.
         for (k, rho, t) in [(3u32, 0.9, 10.0), (2, 0.5, 6.0), (3, 0.99, 14.0)] {
-            let n = 4000;
-            let h = 80.0 / n as f64;
-            let ln_gk = ln_factorial(f64::from(k) - 1.0);
-            let mut sum = 0.0;
-            for i in 0..=n {
-                let x = i as f64 * h;
-                let w = if i == 0 || i == n {
-                    1.0
-                } else if i % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                let f = if x > 0.0 {
-                    ((f64::from(k) - 1.0) * x.ln() - x - ln_gk).exp()
-                } else {
-                    0.0
-                };
-                sum += w * f * exceed_given(k, rho, t, x);
-            }
-            let got = sum * h / 3.0;
+            let got = simpson(0.0, 80.0, 4000, |x| {
+                gamma_density(k, x) * exceed_given(k, rho, t, x)
+            });
             let want = gamma_tail(k, t);
             assert!(
                 (got / want - 1.0).abs() < 1e-6,
