@@ -3,7 +3,6 @@
 //! carry; the outlier mask of a refit.
 
 use super::rules::*;
-use super::scratch::dot_trend;
 use super::{Accepted, Decider, Mode};
 use crate::ranging::fit::LsFit;
 
@@ -74,7 +73,7 @@ impl Decider {
                 paths += f.coef[k] * u + f.coef[k + 1] * v;
                 k += 2;
             }
-            let detrended = self.s.y[a + m] - dot_trend(&f.coef[k..], m, b - a);
+            let detrended = self.s.y[a + m] - self.s.dot_trend(&f.coef[k..], m, b - a);
             let r = detrended - paths;
             // (y − trend)² − r²: what the paths take out of this sample.
             let c = w * paths * (2.0 * detrended - paths);
@@ -213,7 +212,7 @@ impl Decider {
                 model += fit.coef[k] * u + fit.coef[k + 1] * vv;
                 k += 2;
             }
-            model += dot_trend(&fit.coef[k..], m, b - a);
+            model += self.s.dot_trend(&fit.coef[k..], m, b - a);
             if (reg.y[m] - model).abs() > limit {
                 if count < idx.len() {
                     idx[count] = a + m;

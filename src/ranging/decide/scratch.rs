@@ -63,7 +63,13 @@ pub(super) fn orthonormal_trend(len: usize) -> Vec<[f64; TREND_TERMS]> {
 /// The nuisance part of a fit at region index `m` of `len`.
 #[inline]
 pub(super) fn dot_trend(coef: &[f64], m: usize, len: usize) -> f64 {
-    trend(m, len).iter().zip(coef).map(|(t, c)| t * c).sum()
+    dot_basis(&trend(m, len), coef)
+}
+
+/// `Σ t_k·c_k` over the nuisance basis `t` and the coefficients `c`.
+#[inline(always)]
+fn dot_basis(t: &[f64; TREND_TERMS], coef: &[f64]) -> f64 {
+    t.iter().zip(coef).map(|(t, c)| t * c).sum()
 }
 
 impl DecideScratch {
@@ -168,6 +174,17 @@ impl DecideScratch {
         self.trend_tab.extend((0..len).map(|m| trend(m, len)));
         self.trend_len = len;
         self.unit_gram = UnitGram::new(len);
+    }
+
+    /// [`dot_trend`] at region index `m` of `len`, the basis read from the
+    /// table when it holds regions of `len` samples (its rows are
+    /// `trend(m, len)`: the same values, so the same bits).
+    #[inline]
+    pub(super) fn dot_trend(&self, coef: &[f64], m: usize, len: usize) -> f64 {
+        match self.trend_tab.get(m) {
+            Some(t) if self.trend_len == len => dot_basis(t, coef),
+            _ => dot_trend(coef, m, len),
+        }
     }
 
     /// The region `[a, b)` of the loaded samples; call `prepare_trend(b − a)`
