@@ -808,19 +808,28 @@ const FIXED_PATH_SAMPLES: usize = 1024;
 /// ([`refine`]): its envelope at each sample of its support and its own
 /// sums (the columns' sums with themselves, the samples and the nuisance),
 /// which no trial delay of the other path changes.
-struct FixedPath {
-    /// Support `[lo, hi)` (region indices) and the envelope there.
+///
+/// The envelope lives in a buffer the caller owns (`refine`'s stack), so
+/// the path itself is small: building and moving it copies no table.
+struct FixedPath<'e> {
+    /// Support `[lo, hi)` (region indices) and the envelope there
+    /// (`hi − lo` values).
     lo: usize,
     hi: usize,
-    env: [f64; FIXED_PATH_SAMPLES],
+    env: &'e [f64],
     /// [`one_tone_path_sums`] of the path alone.
     own: PathSums,
 }
 
-impl FixedPath {
-    /// The tone path at `tau` of `reg`; `None` for a chirp or a support
-    /// beyond [`FIXED_PATH_SAMPLES`].
-    fn new(model: &PulseModel, reg: &Region, tau: f64) -> Option<FixedPath> {
+impl<'e> FixedPath<'e> {
+    /// The tone path at `tau` of `reg`, its envelope written to `buf`;
+    /// `None` for a chirp or a support beyond [`FIXED_PATH_SAMPLES`].
+    fn new(
+        model: &PulseModel,
+        reg: &Region,
+        tau: f64,
+        buf: &'e mut [f64; FIXED_PATH_SAMPLES],
+    ) -> Option<FixedPath<'e>> {
         if !model.tone {
             return None;
         }
@@ -829,10 +838,10 @@ impl FixedPath {
         if hi - lo > FIXED_PATH_SAMPLES {
             return None;
         }
-        let mut env = [0.0f64; FIXED_PATH_SAMPLES];
+        let env = &mut buf[..hi - lo];
         let mut walk = EnvWalk::new(model);
         let first = reg.n0 + lo as i64;
-        for (j, e) in env[..hi - lo].iter_mut().enumerate() {
+        for (j, e) in env.iter_mut().enumerate() {
             *e = walk.next(model, (first + j as i64) as f64 - tau);
         }
         Some(FixedPath {
@@ -918,7 +927,7 @@ fn two_tone_path_sums(
     out
 }
 
-impl FixedPath {
+impl FixedPath<'_> {
     /// [`PathSums`] holding only the fixed path's own sums, in the columns
     /// of path `1 − which`.
     fn own_into(&self, which: usize) -> PathSums {
@@ -1630,19 +1639,36 @@ pub(crate) fn refine(
     hi: f64,
 ) -> (f64, LsFit) {
     // Two paths: the one held is tabulated once for all trial delays.
-    let fixed = if paths == 2 && which < 2 {
-        FixedPath::new(model, reg, taus[1 - which])
-    } else {
-        None
-    };
+    if paths == 2 && which < 2 && model.tone {
+        let mut env = [0.0f64; FIXED_PATH_SAMPLES];
+        if let Some(f) = FixedPath::new(model, reg, taus[1 - which], &mut env) {
+            let eval = |t: f64| {
+                let mut tt = taus;
+                tt[which] = t;
+                lsq_fixed(model, reg, &tt, which, &f)
+            };
+            return search(model, &eval, paths, which, lo, hi);
+        }
+    }
     let eval = |t: f64| {
         let mut tt = taus;
         tt[which] = t;
-        match &fixed {
-            Some(f) => lsq_fixed(model, reg, &tt, which, f),
-            None => lsq(model, reg, &tt[..paths], true),
-        }
+        lsq(model, reg, &tt[..paths], true)
     };
+    search(model, &eval, paths, which, lo, hi)
+}
+
+/// [`refine`]'s search of `eval(t).rss` over `[lo, hi]` for path `which`
+/// of `paths`.
+#[inline(always)]
+fn search(
+    model: &PulseModel,
+    eval: &impl Fn(f64) -> LsFit,
+    paths: usize,
+    which: usize,
+    lo: f64,
+    hi: f64,
+) -> (f64, LsFit) {
     if model.tone && model.rect {
         // Piecewise constant: breakpoints where a sample crosses an edge,
         // τ = n (start edge) or τ = n − len (end edge).
@@ -1721,9 +1747,9 @@ pub(crate) fn refine(
         // with them Brent's first step is already the parabola's vertex.
         let seed =
             (bi > 0 && bi + 1 < points).then(|| [(a, grid_rss[bi - 1]), (b, grid_rss[bi + 1])]);
-        brent(&eval, a, b, lo + step * bi as f64, bf, seed, width)
+        brent(eval, a, b, lo + step * bi as f64, bf, seed, width)
     } else {
-        golden(&eval, a, b, width)
+        golden(eval, a, b, width)
     };
     if f.rss <= bf.rss {
         (t, f)
@@ -2115,7 +2141,9 @@ mod tests {
                         let generic = path_sums::<2>(&model, &reg, &[t1, t2], lo, hi);
                         for which in 0..2 {
                             let taus = [t1, t2];
-                            let fixed = FixedPath::new(&model, &reg, taus[1 - which]).unwrap();
+                            let mut buf = [0.0; FIXED_PATH_SAMPLES];
+                            let fixed =
+                                FixedPath::new(&model, &reg, taus[1 - which], &mut buf).unwrap();
                             same(
                                 &two_tone_path_sums(&model, &reg, taus[which], which, &fixed),
                                 &generic,
