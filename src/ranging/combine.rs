@@ -44,6 +44,11 @@ const MAX_LEVEL_SPREAD_DB: f32 = 10.0;
 pub(crate) struct Combiner {
     /// `S` over the window's coarse lags `[qa, qb)`.
     sum: Vec<f32>,
+    /// One channel's `P` over `[qa − D, qb + D)` (`fill`'s scratch).
+    lags: Vec<f32>,
+    /// One channel's `max_{|d| ≤ D} P[q + d]` over `[qa, qb)` (`fill`'s
+    /// scratch).
+    peaks: Vec<f32>,
     /// Largest inter-channel lag, coarse steps.
     reach: i64,
     /// Extra coarse steps either side of a crossing's band (peak jitter).
@@ -64,6 +69,8 @@ impl Combiner {
         let bins = ((config.window_len_s * fs).ceil() as i64 / step + 8) as usize;
         Combiner {
             sum: Vec::with_capacity(bins),
+            lags: Vec::with_capacity(bins + 2 * reach.max(0) as usize),
+            peaks: Vec::with_capacity(bins),
             reach,
             // A weak pulse's coarse peak wanders by about a quarter of its
             // length; at least 3 steps.
@@ -99,16 +106,40 @@ impl Combiner {
         }
         self.sum.clear();
         self.sum.resize(n, 0.0);
+        // `max_{|d| ≤ D} P[q + d]` of each lag, from 0 and in the order
+        // `d = −D ..= D` (the same maxima, so the same bits): the channel's
+        // lags copied once, then one pass over them per `d`, every lag in
+        // step (no bounds test per read).
+        let width = (2 * self.reach + 1).max(0) as usize;
+        let span = (n + width).saturating_sub(1);
         for (v, &inv) in views.iter().zip(&inv) {
             if inv == 0.0 {
                 continue;
             }
-            for (i, s) in self.sum.iter_mut().enumerate() {
-                let q = qa + i as i64;
-                let mut m = 0.0f32;
-                for d in -self.reach..=self.reach {
-                    m = m.max(v.coarse_at(q + d));
+            self.peaks.clear();
+            self.peaks.resize(n, 0.0);
+            if width > 0 {
+                self.lags.clear();
+                let from = qa - self.reach;
+                self.lags.extend(
+                    (0..span.min(self.lags.capacity())).map(|j| v.coarse_at(from + j as i64)),
+                );
+                if self.lags.len() == span {
+                    for d in 0..width {
+                        for (m, &p) in self.peaks.iter_mut().zip(&self.lags[d..d + n]) {
+                            *m = m.max(p);
+                        }
+                    }
+                } else {
+                    // (Beyond the scratch, never with `new`'s capacities.)
+                    for (i, m) in self.peaks.iter_mut().enumerate() {
+                        for d in -self.reach..=self.reach {
+                            *m = m.max(v.coarse_at(qa + i as i64 + d));
+                        }
+                    }
                 }
+            }
+            for (s, &m) in self.sum.iter_mut().zip(&self.peaks) {
                 *s += m * inv;
             }
         }
