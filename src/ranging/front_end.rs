@@ -383,9 +383,19 @@ impl FrontEnd {
             if x.iter().any(|v| v.abs() >= self.clip) {
                 continue;
             }
+            // `Lx` at the segment's samples, `Σ_k x[i + k]·tri[k]`: each
+            // output's products added in tap order, every output in step
+            // (one pass per tap). (From 0.0 where `Iterator::sum` starts
+            // at −0.0: they differ at most in the sign of a zero, and only
+            // `(Lx)²` is used.)
+            let mut low = [0.0f32; TEST_SEGMENT_LEN];
+            for (k, &t) in self.tri.iter().enumerate() {
+                for (l, &u) in low.iter_mut().zip(&x[k..]) {
+                    *l += u * t;
+                }
+            }
             let (mut ex, mut el) = (0.0f64, 0.0f64);
-            for (i, w) in x.windows(self.tri.len()).enumerate() {
-                let l: f32 = w.iter().zip(&self.tri).map(|(&u, &t)| u * t).sum();
+            for (i, &l) in low.iter().enumerate() {
                 let u = x[i + h as usize];
                 ex += f64::from(u) * f64::from(u);
                 el += f64::from(l) * f64::from(l);
