@@ -380,7 +380,8 @@ impl FrontEnd {
                 continue;
             }
             let x = &raw[ia as usize..ib as usize];
-            if x.iter().any(|v| v.abs() >= self.clip) {
+            // (Every sample tested, no early exit: the test vectorises.)
+            if x.iter().fold(false, |c, v| c | (v.abs() >= self.clip)) {
                 continue;
             }
             // `Lx` at the segment's samples, `Σ_k x[i + k]·tri[k]`: each

@@ -45,18 +45,37 @@ impl Decider {
             let start = w.n0 + s * spacing;
             let (mut yy, mut sy) = (0.0, 0.0);
             let mut proj = [0.0f64; TREND_TERMS];
-            // Segments with clipped or non-finite samples say nothing about the noise.
-            if (0..seg_len).any(|i| v.raw_at(start + i).abs() >= self.p.clip) {
+            // The segment's samples (`raw_at`'s: 0 outside the view), read
+            // as one slice when the view holds them all.
+            let mut seg = [0.0f32; SEGMENT_LEN];
+            let seg = &mut seg[..seg_len as usize];
+            let from = start - v.raw_base;
+            match v.raw.get(from.max(0) as usize..).filter(|_| from >= 0) {
+                Some(held) if held.len() >= seg.len() => seg.copy_from_slice(&held[..seg.len()]),
+                _ => {
+                    for (i, y) in seg.iter_mut().enumerate() {
+                        *y = v.raw_at(start + i as i64);
+                    }
+                }
+            }
+            // Segments with clipped or non-finite samples say nothing about
+            // the noise (every sample tested: the test vectorises).
+            if seg.iter().fold(false, |c, y| c | (y.abs() >= self.p.clip)) {
                 continue;
             }
-            for i in 0..seg_len {
-                let y = v.raw_at(start + i) as f64;
-                yy += y * y;
-                sy += y;
-                if full {
-                    for (p, q) in proj.iter_mut().zip(&self.s.seg_basis[i as usize]) {
+            if full {
+                for (&y, basis) in seg.iter().zip(&self.s.seg_basis) {
+                    let y = y as f64;
+                    yy += y * y;
+                    for (p, q) in proj.iter_mut().zip(basis) {
                         *p += q * y;
                     }
+                }
+            } else {
+                for &y in seg.iter() {
+                    let y = y as f64;
+                    yy += y * y;
+                    sy += y;
                 }
             }
             let (resid, dof) = if full {
