@@ -21,24 +21,66 @@ pub(super) fn projection(uu: f64, uv: f64, vv: f64, uy: f64, vy: f64) -> f64 {
 impl Decider {
     /// Integer lag in `[lo, hi]` maximising the exact full-rate matched
     /// filter over the loaded region (which starts at absolute `base`).
+    ///
+    /// Lags whose template lies inside the region are taken `LAG_LANES` at
+    /// a time, their sums interleaved (each lag's terms still added in
+    /// template order, so the same sums; the lags' chains of additions
+    /// overlap instead of running one after another).
     pub(super) fn best_integer_lag(&self, base: i64, lo: i64, hi: i64) -> i64 {
-        let mut best = (lo, f64::NEG_INFINITY);
-        for t in lo..=hi {
+        const LAG_LANES: usize = 4;
+        let (y, w) = (&self.s.y[..], &self.s.w[..]);
+        let ds = self.pulse.ds as usize;
+        let (hu, hv) = (&self.pulse.hu[..], &self.pulse.hv[..]);
+        // One lag's power, the template cut at the region's end.
+        let power = |t: i64| {
             let off = (t - base) as usize;
             let (mut a, mut b) = (0.0, 0.0);
-            for i in 0..self.pulse.ds as usize {
+            for i in 0..ds {
                 let m = off + i;
-                if m >= self.s.y.len() {
+                if m >= y.len() {
                     break;
                 }
-                let yw = self.s.y[m] * self.s.w[m];
-                a += yw * self.pulse.hu[i];
-                b += yw * self.pulse.hv[i];
+                let yw = y[m] * w[m];
+                a += yw * hu[i];
+                b += yw * hv[i];
             }
-            let p = a * a + b * b;
+            a * a + b * b
+        };
+        let mut best = (lo, f64::NEG_INFINITY);
+        let mut keep = |t: i64, p: f64| {
             if p > best.1 {
                 best = (t, p);
             }
+        };
+        let inside = ds <= hu.len().min(hv.len());
+        let mut t = lo;
+        while t + LAG_LANES as i64 - 1 <= hi {
+            let off = t - base;
+            if inside && off >= 0 && off as usize + LAG_LANES - 1 + ds <= y.len() {
+                let off = off as usize;
+                let (mut a, mut b) = ([0.0f64; LAG_LANES], [0.0f64; LAG_LANES]);
+                for i in 0..ds {
+                    let (u, v) = (hu[i], hv[i]);
+                    for k in 0..LAG_LANES {
+                        let m = off + k + i;
+                        let yw = y[m] * w[m];
+                        a[k] += yw * u;
+                        b[k] += yw * v;
+                    }
+                }
+                for k in 0..LAG_LANES {
+                    keep(t + k as i64, a[k] * a[k] + b[k] * b[k]);
+                }
+            } else {
+                for k in 0..LAG_LANES as i64 {
+                    keep(t + k, power(t + k));
+                }
+            }
+            t += LAG_LANES as i64;
+        }
+        while t <= hi {
+            keep(t, power(t));
+            t += 1;
         }
         best.0
     }
