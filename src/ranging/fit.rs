@@ -1100,7 +1100,7 @@ fn basis(
 /// fractional sample positions), optionally with the low-frequency nuisance.
 pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -> LsFit {
     if trend {
-        return lsq_nuisance(model, reg, taus);
+        return lsq_nuisance::<true>(model, reg, taus);
     }
     let mut g = [[0.0f64; MAX_BASIS]; MAX_BASIS];
     let mut r = [0.0f64; MAX_BASIS];
@@ -1141,8 +1141,9 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
 
 /// [`lsq`] with the nuisance: only the path rows depend on the delays, the
 /// nuisance block is the region's cached, factored [`NuisanceGram`], and
-/// the path sums run over the paths' support only.
-fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
+/// the path sums run over the paths' support only. Without `AMPS` the
+/// paths' amplitudes and phases are left 0 ([`with_amplitudes`] adds them).
+fn lsq_nuisance<const AMPS: bool>(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
     let paths = taus.len().min(2);
     let nu = reg.nuisance();
     if nu.wsum == 0.0 {
@@ -1155,12 +1156,12 @@ fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
         1 => path_sums::<1>(model, reg, taus, lo, hi),
         _ => path_sums::<2>(model, reg, taus, lo, hi),
     };
-    fit_from_sums(model, reg, taus, &s, nu)
+    fit_from_sums::<AMPS>(model, reg, taus, &s, nu)
 }
 
 /// [`lsq_nuisance`] of two tone paths, the path `1 − which` being
 /// `fixed`'s: the same sums (see [`two_tone_path_sums`]), so the same fit.
-fn lsq_fixed(
+fn lsq_fixed<const AMPS: bool>(
     model: &PulseModel,
     reg: &Region,
     taus: &[f64; 2],
@@ -1172,13 +1173,13 @@ fn lsq_fixed(
         return LsFit::FAILED;
     }
     let s = two_tone_path_sums(model, reg, taus[which], which, fixed);
-    fit_from_sums(model, reg, taus, &s, nu)
+    fit_from_sums::<AMPS>(model, reg, taus, &s, nu)
 }
 
 /// The rest of [`lsq_nuisance`] from its path sums: the Schur solve and
-/// [`finish`].
+/// [`finish`] (without `AMPS`, [`finish_rss`] alone).
 #[inline(always)]
-fn fit_from_sums(
+fn fit_from_sums<const AMPS: bool>(
     model: &PulseModel,
     reg: &Region,
     taus: &[f64],
@@ -1198,7 +1199,12 @@ fn fit_from_sums(
     for t in 0..TREND_TERMS {
         explained += x[np + t] * nu.r[t];
     }
-    finish(model, reg, taus, &x, explained, &s.a, nu.yy, nu.wsum, k)
+    let fit = finish_rss(taus, &x, explained, &s.a, nu.yy, nu.wsum, k);
+    if AMPS {
+        with_amplitudes(model, reg, taus, fit)
+    } else {
+        fit
+    }
 }
 
 /// The fit from the solved parameters `x` of `k` basis functions: the
@@ -1216,6 +1222,25 @@ fn finish(
     wsum: f64,
     k: usize,
 ) -> LsFit {
+    let fit = finish_rss(taus, x, explained, g, yy, wsum, k);
+    with_amplitudes(model, reg, taus, fit)
+}
+
+/// [`finish`] but for the paths' amplitudes and phases (left 0): what a
+/// delay search compares (`rss`, and `dof` for its width), without the
+/// `hypot`, `atan2` and angle wrap of every trial; [`with_amplitudes`]
+/// adds them to the fit the search returns. Its `dof` is at least 1 (0
+/// marks [`LsFit::FAILED`]).
+#[inline(always)]
+fn finish_rss(
+    taus: &[f64],
+    x: &[f64; MAX_BASIS],
+    explained: f64,
+    g: &[[f64; 4]; 4],
+    yy: f64,
+    wsum: f64,
+    k: usize,
+) -> LsFit {
     let paths = taus.len().min(2);
     let np = 2 * paths;
     let mut path_energy = 0.0;
@@ -1225,6 +1250,25 @@ fn finish(
             path_energy += x[i] * gij * x[j];
         }
     }
+    LsFit {
+        rss: (yy - explained).max(0.0),
+        path_energy: path_energy.max(0.0),
+        dof: (wsum - k as f64).max(1.0),
+        amp: [0.0; 2],
+        phase: [0.0; 2],
+        coef: *x,
+    }
+}
+
+/// The paths' amplitudes and start-referred phases of a [`finish_rss`]
+/// fit at `taus`, from its coefficients (a failed fit, `dof` 0, is
+/// returned as it is).
+fn with_amplitudes(model: &PulseModel, reg: &Region, taus: &[f64], fit: LsFit) -> LsFit {
+    if fit.dof == 0.0 {
+        return fit;
+    }
+    let x = &fit.coef;
+    let paths = taus.len().min(2);
     let mut amp = [0.0; 2];
     let mut phase = [0.0; 2];
     for p in 0..paths {
@@ -1237,14 +1281,7 @@ fn finish(
         }
         phase[p] = wrap_pi(ph);
     }
-    LsFit {
-        rss: (yy - explained).max(0.0),
-        path_energy: path_energy.max(0.0),
-        dof: (wsum - k as f64).max(1.0),
-        amp,
-        phase,
-        coef: *x,
-    }
+    LsFit { amp, phase, ..fit }
 }
 
 /// Solves the normal equations `G x = r` of the first `k` basis functions
@@ -1645,17 +1682,36 @@ pub(crate) fn refine(
             let eval = |t: f64| {
                 let mut tt = taus;
                 tt[which] = t;
-                lsq_fixed(model, reg, &tt, which, &f)
+                lsq_fixed::<false>(model, reg, &tt, which, &f)
             };
-            return search(model, &eval, paths, which, lo, hi);
+            let (t, fit) = search(model, &eval, paths, which, lo, hi);
+            return (t, amplitudes_at(model, reg, taus, paths, which, t, fit));
         }
     }
+    // (`lsq` with the nuisance, the amplitudes of the returned fit only.)
     let eval = |t: f64| {
         let mut tt = taus;
         tt[which] = t;
-        lsq(model, reg, &tt[..paths], true)
+        lsq_nuisance::<false>(model, reg, &tt[..paths])
     };
-    search(model, &eval, paths, which, lo, hi)
+    let (t, fit) = search(model, &eval, paths, which, lo, hi);
+    (t, amplitudes_at(model, reg, taus, paths, which, t, fit))
+}
+
+/// [`with_amplitudes`] of a fit [`refine`]'s search returned for path
+/// `which` at `t`.
+fn amplitudes_at(
+    model: &PulseModel,
+    reg: &Region,
+    taus: [f64; 2],
+    paths: usize,
+    which: usize,
+    t: f64,
+    fit: LsFit,
+) -> LsFit {
+    let mut tt = taus;
+    tt[which] = t;
+    with_amplitudes(model, reg, &tt[..paths], fit)
 }
 
 /// [`refine`]'s search of `eval(t).rss` over `[lo, hi]` for path `which`
@@ -2150,7 +2206,7 @@ mod tests {
                                 &format!("{what} which {which}"),
                             );
                             let (f, o) = (
-                                lsq_fixed(&model, &reg, &taus, which, &fixed),
+                                lsq_fixed::<true>(&model, &reg, &taus, which, &fixed),
                                 lsq(&model, &reg, &taus, true),
                             );
                             assert_eq!(f.rss.to_bits(), o.rss.to_bits(), "{what}");
