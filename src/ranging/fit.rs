@@ -808,19 +808,28 @@ const FIXED_PATH_SAMPLES: usize = 1024;
 /// ([`refine`]): its envelope at each sample of its support and its own
 /// sums (the columns' sums with themselves, the samples and the nuisance),
 /// which no trial delay of the other path changes.
-struct FixedPath {
-    /// Support `[lo, hi)` (region indices) and the envelope there.
+///
+/// The envelope lives in a buffer the caller owns (`refine`'s stack), so
+/// the path itself is small: building and moving it copies no table.
+struct FixedPath<'e> {
+    /// Support `[lo, hi)` (region indices) and the envelope there
+    /// (`hi − lo` values).
     lo: usize,
     hi: usize,
-    env: [f64; FIXED_PATH_SAMPLES],
+    env: &'e [f64],
     /// [`one_tone_path_sums`] of the path alone.
     own: PathSums,
 }
 
-impl FixedPath {
-    /// The tone path at `tau` of `reg`; `None` for a chirp or a support
-    /// beyond [`FIXED_PATH_SAMPLES`].
-    fn new(model: &PulseModel, reg: &Region, tau: f64) -> Option<FixedPath> {
+impl<'e> FixedPath<'e> {
+    /// The tone path at `tau` of `reg`, its envelope written to `buf`;
+    /// `None` for a chirp or a support beyond [`FIXED_PATH_SAMPLES`].
+    fn new(
+        model: &PulseModel,
+        reg: &Region,
+        tau: f64,
+        buf: &'e mut [f64; FIXED_PATH_SAMPLES],
+    ) -> Option<FixedPath<'e>> {
         if !model.tone {
             return None;
         }
@@ -829,10 +838,10 @@ impl FixedPath {
         if hi - lo > FIXED_PATH_SAMPLES {
             return None;
         }
-        let mut env = [0.0f64; FIXED_PATH_SAMPLES];
+        let env = &mut buf[..hi - lo];
         let mut walk = EnvWalk::new(model);
         let first = reg.n0 + lo as i64;
-        for (j, e) in env[..hi - lo].iter_mut().enumerate() {
+        for (j, e) in env.iter_mut().enumerate() {
             *e = walk.next(model, (first + j as i64) as f64 - tau);
         }
         Some(FixedPath {
@@ -918,7 +927,7 @@ fn two_tone_path_sums(
     out
 }
 
-impl FixedPath {
+impl FixedPath<'_> {
     /// [`PathSums`] holding only the fixed path's own sums, in the columns
     /// of path `1 − which`.
     fn own_into(&self, which: usize) -> PathSums {
@@ -1091,7 +1100,7 @@ fn basis(
 /// fractional sample positions), optionally with the low-frequency nuisance.
 pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -> LsFit {
     if trend {
-        return lsq_nuisance(model, reg, taus);
+        return lsq_nuisance::<true>(model, reg, taus);
     }
     let mut g = [[0.0f64; MAX_BASIS]; MAX_BASIS];
     let mut r = [0.0f64; MAX_BASIS];
@@ -1132,8 +1141,9 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
 
 /// [`lsq`] with the nuisance: only the path rows depend on the delays, the
 /// nuisance block is the region's cached, factored [`NuisanceGram`], and
-/// the path sums run over the paths' support only.
-fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
+/// the path sums run over the paths' support only. Without `AMPS` the
+/// paths' amplitudes and phases are left 0 ([`with_amplitudes`] adds them).
+fn lsq_nuisance<const AMPS: bool>(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
     let paths = taus.len().min(2);
     let nu = reg.nuisance();
     if nu.wsum == 0.0 {
@@ -1146,12 +1156,12 @@ fn lsq_nuisance(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
         1 => path_sums::<1>(model, reg, taus, lo, hi),
         _ => path_sums::<2>(model, reg, taus, lo, hi),
     };
-    fit_from_sums(model, reg, taus, &s, nu)
+    fit_from_sums::<AMPS>(model, reg, taus, &s, nu)
 }
 
 /// [`lsq_nuisance`] of two tone paths, the path `1 − which` being
 /// `fixed`'s: the same sums (see [`two_tone_path_sums`]), so the same fit.
-fn lsq_fixed(
+fn lsq_fixed<const AMPS: bool>(
     model: &PulseModel,
     reg: &Region,
     taus: &[f64; 2],
@@ -1163,13 +1173,13 @@ fn lsq_fixed(
         return LsFit::FAILED;
     }
     let s = two_tone_path_sums(model, reg, taus[which], which, fixed);
-    fit_from_sums(model, reg, taus, &s, nu)
+    fit_from_sums::<AMPS>(model, reg, taus, &s, nu)
 }
 
 /// The rest of [`lsq_nuisance`] from its path sums: the Schur solve and
-/// [`finish`].
+/// [`finish`] (without `AMPS`, [`finish_rss`] alone).
 #[inline(always)]
-fn fit_from_sums(
+fn fit_from_sums<const AMPS: bool>(
     model: &PulseModel,
     reg: &Region,
     taus: &[f64],
@@ -1189,7 +1199,12 @@ fn fit_from_sums(
     for t in 0..TREND_TERMS {
         explained += x[np + t] * nu.r[t];
     }
-    finish(model, reg, taus, &x, explained, &s.a, nu.yy, nu.wsum, k)
+    let fit = finish_rss(taus, &x, explained, &s.a, nu.yy, nu.wsum, k);
+    if AMPS {
+        with_amplitudes(model, reg, taus, fit)
+    } else {
+        fit
+    }
 }
 
 /// The fit from the solved parameters `x` of `k` basis functions: the
@@ -1207,6 +1222,25 @@ fn finish(
     wsum: f64,
     k: usize,
 ) -> LsFit {
+    let fit = finish_rss(taus, x, explained, g, yy, wsum, k);
+    with_amplitudes(model, reg, taus, fit)
+}
+
+/// [`finish`] but for the paths' amplitudes and phases (left 0): what a
+/// delay search compares (`rss`, and `dof` for its width), without the
+/// `hypot`, `atan2` and angle wrap of every trial; [`with_amplitudes`]
+/// adds them to the fit the search returns. Its `dof` is at least 1 (0
+/// marks [`LsFit::FAILED`]).
+#[inline(always)]
+fn finish_rss(
+    taus: &[f64],
+    x: &[f64; MAX_BASIS],
+    explained: f64,
+    g: &[[f64; 4]; 4],
+    yy: f64,
+    wsum: f64,
+    k: usize,
+) -> LsFit {
     let paths = taus.len().min(2);
     let np = 2 * paths;
     let mut path_energy = 0.0;
@@ -1216,6 +1250,25 @@ fn finish(
             path_energy += x[i] * gij * x[j];
         }
     }
+    LsFit {
+        rss: (yy - explained).max(0.0),
+        path_energy: path_energy.max(0.0),
+        dof: (wsum - k as f64).max(1.0),
+        amp: [0.0; 2],
+        phase: [0.0; 2],
+        coef: *x,
+    }
+}
+
+/// The paths' amplitudes and start-referred phases of a [`finish_rss`]
+/// fit at `taus`, from its coefficients (a failed fit, `dof` 0, is
+/// returned as it is).
+fn with_amplitudes(model: &PulseModel, reg: &Region, taus: &[f64], fit: LsFit) -> LsFit {
+    if fit.dof == 0.0 {
+        return fit;
+    }
+    let x = &fit.coef;
+    let paths = taus.len().min(2);
     let mut amp = [0.0; 2];
     let mut phase = [0.0; 2];
     for p in 0..paths {
@@ -1228,14 +1281,7 @@ fn finish(
         }
         phase[p] = wrap_pi(ph);
     }
-    LsFit {
-        rss: (yy - explained).max(0.0),
-        path_energy: path_energy.max(0.0),
-        dof: (wsum - k as f64).max(1.0),
-        amp,
-        phase,
-        coef: *x,
-    }
+    LsFit { amp, phase, ..fit }
 }
 
 /// Solves the normal equations `G x = r` of the first `k` basis functions
@@ -1630,19 +1676,55 @@ pub(crate) fn refine(
     hi: f64,
 ) -> (f64, LsFit) {
     // Two paths: the one held is tabulated once for all trial delays.
-    let fixed = if paths == 2 && which < 2 {
-        FixedPath::new(model, reg, taus[1 - which])
-    } else {
-        None
-    };
+    if paths == 2 && which < 2 && model.tone {
+        let mut env = [0.0f64; FIXED_PATH_SAMPLES];
+        if let Some(f) = FixedPath::new(model, reg, taus[1 - which], &mut env) {
+            let eval = |t: f64| {
+                let mut tt = taus;
+                tt[which] = t;
+                lsq_fixed::<false>(model, reg, &tt, which, &f)
+            };
+            let (t, fit) = search(model, &eval, paths, which, lo, hi);
+            return (t, amplitudes_at(model, reg, taus, paths, which, t, fit));
+        }
+    }
+    // (`lsq` with the nuisance, the amplitudes of the returned fit only.)
     let eval = |t: f64| {
         let mut tt = taus;
         tt[which] = t;
-        match &fixed {
-            Some(f) => lsq_fixed(model, reg, &tt, which, f),
-            None => lsq(model, reg, &tt[..paths], true),
-        }
+        lsq_nuisance::<false>(model, reg, &tt[..paths])
     };
+    let (t, fit) = search(model, &eval, paths, which, lo, hi);
+    (t, amplitudes_at(model, reg, taus, paths, which, t, fit))
+}
+
+/// [`with_amplitudes`] of a fit [`refine`]'s search returned for path
+/// `which` at `t`.
+fn amplitudes_at(
+    model: &PulseModel,
+    reg: &Region,
+    taus: [f64; 2],
+    paths: usize,
+    which: usize,
+    t: f64,
+    fit: LsFit,
+) -> LsFit {
+    let mut tt = taus;
+    tt[which] = t;
+    with_amplitudes(model, reg, &tt[..paths], fit)
+}
+
+/// [`refine`]'s search of `eval(t).rss` over `[lo, hi]` for path `which`
+/// of `paths`.
+#[inline(always)]
+fn search(
+    model: &PulseModel,
+    eval: &impl Fn(f64) -> LsFit,
+    paths: usize,
+    which: usize,
+    lo: f64,
+    hi: f64,
+) -> (f64, LsFit) {
     if model.tone && model.rect {
         // Piecewise constant: breakpoints where a sample crosses an edge,
         // τ = n (start edge) or τ = n − len (end edge).
@@ -1721,9 +1803,9 @@ pub(crate) fn refine(
         // with them Brent's first step is already the parabola's vertex.
         let seed =
             (bi > 0 && bi + 1 < points).then(|| [(a, grid_rss[bi - 1]), (b, grid_rss[bi + 1])]);
-        brent(&eval, a, b, lo + step * bi as f64, bf, seed, width)
+        brent(eval, a, b, lo + step * bi as f64, bf, seed, width)
     } else {
-        golden(&eval, a, b, width)
+        golden(eval, a, b, width)
     };
     if f.rss <= bf.rss {
         (t, f)
@@ -2115,14 +2197,16 @@ mod tests {
                         let generic = path_sums::<2>(&model, &reg, &[t1, t2], lo, hi);
                         for which in 0..2 {
                             let taus = [t1, t2];
-                            let fixed = FixedPath::new(&model, &reg, taus[1 - which]).unwrap();
+                            let mut buf = [0.0; FIXED_PATH_SAMPLES];
+                            let fixed =
+                                FixedPath::new(&model, &reg, taus[1 - which], &mut buf).unwrap();
                             same(
                                 &two_tone_path_sums(&model, &reg, taus[which], which, &fixed),
                                 &generic,
                                 &format!("{what} which {which}"),
                             );
                             let (f, o) = (
-                                lsq_fixed(&model, &reg, &taus, which, &fixed),
+                                lsq_fixed::<true>(&model, &reg, &taus, which, &fixed),
                                 lsq(&model, &reg, &taus, true),
                             );
                             assert_eq!(f.rss.to_bits(), o.rss.to_bits(), "{what}");

@@ -63,7 +63,13 @@ pub(super) fn orthonormal_trend(len: usize) -> Vec<[f64; TREND_TERMS]> {
 /// The nuisance part of a fit at region index `m` of `len`.
 #[inline]
 pub(super) fn dot_trend(coef: &[f64], m: usize, len: usize) -> f64 {
-    trend(m, len).iter().zip(coef).map(|(t, c)| t * c).sum()
+    dot_basis(&trend(m, len), coef)
+}
+
+/// `Σ t_k·c_k` over the nuisance basis `t` and the coefficients `c`.
+#[inline(always)]
+fn dot_basis(t: &[f64; TREND_TERMS], coef: &[f64]) -> f64 {
+    t.iter().zip(coef).map(|(t, c)| t * c).sum()
 }
 
 impl DecideScratch {
@@ -86,6 +92,17 @@ impl DecideScratch {
         );
         let b = b.min(a + cap);
         self.clipped = 0;
+        // The samples as one slice when the view holds them all (the
+        // margins see to it): the same values, without a test per sample.
+        let held = (a - v.raw_base).max(0) as usize..(b - v.raw_base).max(0) as usize;
+        if a >= v.raw_base && a < b && held.end <= v.raw.len() {
+            let x = &v.raw[held];
+            self.clipped = x.iter().map(|x| (x.abs() >= clip) as usize).sum();
+            self.y.extend(x.iter().map(|&x| x as f64));
+            // Every weight 1, as the loop below explains.
+            self.w.resize(x.len(), 1.0);
+            return;
+        }
         for n in a..b {
             let x = v.raw_at(n);
             let clipped = x.abs() >= clip;
@@ -168,6 +185,17 @@ impl DecideScratch {
         self.trend_tab.extend((0..len).map(|m| trend(m, len)));
         self.trend_len = len;
         self.unit_gram = UnitGram::new(len);
+    }
+
+    /// [`dot_trend`] at region index `m` of `len`, the basis read from the
+    /// table when it holds regions of `len` samples (its rows are
+    /// `trend(m, len)`: the same values, so the same bits).
+    #[inline]
+    pub(super) fn dot_trend(&self, coef: &[f64], m: usize, len: usize) -> f64 {
+        match self.trend_tab.get(m) {
+            Some(t) if self.trend_len == len => dot_basis(t, coef),
+            _ => dot_trend(coef, m, len),
+        }
     }
 
     /// The region `[a, b)` of the loaded samples; call `prepare_trend(b − a)`
