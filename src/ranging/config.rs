@@ -50,6 +50,16 @@ pub struct DetectionConfig {
     /// near-cancelling echo one burst-length later) about as well as a true
     /// overlap does.
     pub two_path_min_snr_db: f32,
+    /// Least SNR, dB (at 40 samples, the same pulse energy elsewhere), of a
+    /// **weak pair**: a two-path fit below `two_path_min_snr_db` that is
+    /// still accepted when its echo lies more than a click (0.1 ms) behind
+    /// and its explained energy is not held by two click-length stretches
+    /// (`rules::edges_spread_like_a_pulse`): an inverted surface echo a
+    /// whole carrier period behind cancels a tone to its two edges, and
+    /// only a pair explains them. Default 6 dB, the lowest SNR issue 8's
+    /// goals cover ("from 6 dB up"): the specification's floor, not a
+    /// derivation. At or above `two_path_min_snr_db`: no weak pairs.
+    pub weak_pair_min_snr_db: f32,
     /// Longest echo delay the two-path fit considers, as a fraction of the
     /// pulse length (below 1: a longer burst is not explained as two pulses).
     pub max_echo_delay_fraction: f64,
@@ -162,6 +172,7 @@ impl Default for DetectionConfig {
             trail_guard_s: 300e-6,
             two_path: true,
             two_path_min_snr_db: 10.0,
+            weak_pair_min_snr_db: 6.0,
             max_echo_delay_fraction: 0.8,
             leading_fit_s: 200e-6,
             echo_guard_s: 10e-3,
@@ -245,6 +256,7 @@ impl DetectionConfig {
         for (field, v) in [
             ("combined_threshold_db", self.combined_threshold_db as f64),
             ("two_path_min_snr_db", self.two_path_min_snr_db as f64),
+            ("weak_pair_min_snr_db", self.weak_pair_min_snr_db as f64),
             ("confirm_threshold_db", self.confirm_threshold_db as f64),
         ] {
             if !(v.is_finite() && (0.0..=60.0).contains(&v)) {

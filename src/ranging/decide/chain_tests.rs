@@ -560,3 +560,74 @@ fn a_full_rate_candidate_early_on_its_lobe_still_finds_the_start() {
     assert!(one_path >= 36, "{one_path} of 40 single paths");
     assert!(worst <= 0.05, "largest error {worst} m: {errs:?}");
 }
+
+/// A weak pair (`weak_pair_min_snr_db`, `rules::weak_pair_allowed`,
+/// `rules::edges_spread_like_a_pulse`): the realistic capture's misses
+/// were tones whose inverted surface echo lies a whole carrier period
+/// behind, cancelling the tone to its two edges, at 3–10 dB. At 8 dB per
+/// sample, an echo ×−0.9 2.1 periods (8.4 samples) behind a tone with
+/// 0.1 ms raised-cosine edges (its body cancelled to 0.59 of the direct
+/// amplitude, so one channel alone still raises a candidate): found as a
+/// pair within 15 cm on most seeds,
+/// where the 10 dB two-path floor alone (the weak-pair floor at it) finds
+/// none (measured: 7 of 8 within 3.5 cm, against 0). Two clicks a pulse
+/// length apart, which fill the pair's two edges, are no pair.
+#[test]
+fn a_tone_cancelled_to_its_edges_below_the_two_path_floor_is_a_weak_pair() {
+    let wf = Waveform::default().with_ramps(100e-6);
+    let config = RangingConfig {
+        waveform: wf,
+        ..RangingConfig::default()
+    };
+    let mut floor_only = config;
+    floor_only.detection.weak_pair_min_snr_db = floor_only.detection.two_path_min_snr_db;
+    let w = window_for(&config, 1);
+    let t0 = w.n0 as f64 + START;
+    let truth_m = 1500.0 * (t0 / FS - w.emission_s);
+    let event = Event::Echo {
+        snr_db: 8.0,
+        gain: -0.9,
+        delay: 8.4,
+    };
+    let (mut found, mut found_floor_only) = (0, 0);
+    let mut seen = vec![];
+    for seed in 1..=8u64 {
+        let raw = render(event, &wf, t0, seed);
+        let pair = |cfg: &RangingConfig| {
+            let (got, trace) = decide_alone(cfg, &raw);
+            let err = got.map(|a| a.range_m - truth_m);
+            let ok = err.is_some_and(|e| e.abs() <= 0.15)
+                && trace.decided_by == Some(Hypothesis::DirectAndEcho);
+            (ok, err, trace.count(Rule::TwoPathSnr))
+        };
+        let (ok, err, snr_rejections) = pair(&config);
+        let (ok_floor, _, _) = pair(&floor_only);
+        found += usize::from(ok);
+        found_floor_only += usize::from(ok_floor);
+        seen.push((seed, err, snr_rejections));
+    }
+    assert!(found >= 6, "{found} of 8: {seen:?}");
+    assert!(
+        found_floor_only <= 1,
+        "{found_floor_only} of 8 with the floor alone"
+    );
+    // Two clicks 40 samples (the pulse) apart, strong enough to raise a
+    // candidate: none decided as a pair. Without the two-stretch rule
+    // seed 6's clicks are taken as a pair (3 cm from the first click).
+    let (mut pairs, mut click_pair_rejections) = (0, 0);
+    for seed in 1..=8u64 {
+        let mut raw = render(Event::Noise, &wf, t0, seed);
+        let mut y: Vec<f64> = raw.iter().map(|&v| v as f64).collect();
+        let peak = 6.0 * amplitude(8.0);
+        click(&mut y, t0, peak);
+        click(&mut y, t0 + 40.0, -0.9 * peak);
+        raw = y.iter().map(|&v| v as f32).collect();
+        let (got, trace) = decide_alone(&config, &raw);
+        click_pair_rejections += trace.count(Rule::ClickPair);
+        if got.is_some() && trace.decided_by == Some(Hypothesis::DirectAndEcho) {
+            pairs += 1;
+        }
+    }
+    assert_eq!(pairs, 0);
+    assert!(click_pair_rejections > 0, "the rule was never reached");
+}

@@ -7,6 +7,16 @@ use super::scratch::dot_trend;
 use super::{Accepted, Decider, Mode};
 use crate::ranging::fit::LsFit;
 
+/// What a fit is checked as, beyond its paths.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct CheckAs {
+    /// Its region holds clipped samples: the mismatch allowance grows.
+    pub clipped: bool,
+    /// A weak pair (`weak_pair_min_snr_db`): its energy must not sit in two
+    /// click-length stretches either (`edges_spread_like_a_pulse`).
+    pub weak_pair: bool,
+}
+
 impl Decider {
     /// The shape check of a fit over the sub-region `[a, b)` with paths at
     /// `taus` (relative to `a`):
@@ -18,7 +28,8 @@ impl Decider {
     ///   of the pulse (the drop in residual a per-quarter amplitude would
     ///   give is within noise), which rejects shorter bursts, other
     ///   carriers and transients;
-    /// * the explained energy spread like a pulse's, not a click's.
+    /// * the explained energy spread like a pulse's, not a click's; for a
+    ///   weak pair (`how.weak_pair`), not two clicks' either.
     ///
     /// Returns the first rule the fit fails. With clipped samples the waveform is distorted by construction: the
     /// mismatch allowance grows (the arrival is flagged `Clipped`).
@@ -29,8 +40,9 @@ impl Decider {
         taus: &[f64],
         f: &LsFit,
         sigma2: f64,
-        clipped: bool,
+        how: CheckAs,
     ) -> Result<(), Rule> {
+        let clipped = how.clipped;
         if !f.rss.is_finite() {
             return Err(Rule::NotFinite);
         }
@@ -53,12 +65,22 @@ impl Decider {
         // `burst_len` samples (a ring of per-sample contributions).
         let mut ring = [0.0f64; BURST_RING];
         let (mut explained, mut in_ring, mut densest) = (0.0, 0.0, f64::NEG_INFINITY);
+        // The ring's sum at each of the last `burst_len` samples, and the
+        // largest sum of a stretch ending `burst_len` or more samples ago:
+        // the two densest disjoint stretches hold at most `two_densest`.
+        let mut sums = [0.0f64; BURST_RING];
+        let (mut earlier, mut two_densest) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
         for m in 0..b - a {
             let slot = m % self.p.burst_len;
             in_ring -= ring[slot];
             ring[slot] = 0.0;
+            if m >= self.p.burst_len {
+                earlier = earlier.max(sums[slot]);
+            }
             let w = self.s.w[a + m];
             if w == 0.0 {
+                sums[slot] = in_ring;
+                two_densest = two_densest.max(in_ring + earlier);
                 continue;
             }
             let n = m as f64;
@@ -82,6 +104,8 @@ impl Decider {
             in_ring += c;
             explained += c;
             densest = f64::max(densest, in_ring);
+            sums[slot] = in_ring;
+            two_densest = two_densest.max(in_ring + earlier);
             if n < first.floor() {
                 lead_e += w * r * r;
                 lead_n += w;
@@ -108,6 +132,9 @@ impl Decider {
         }
         if !energy_spread_like_a_pulse(explained, densest) {
             return Err(Rule::ClickLike);
+        }
+        if how.weak_pair && !edges_spread_like_a_pulse(explained, two_densest) {
+            return Err(Rule::ClickPair);
         }
         if taus.len() != 1
             || amplitude_constant_over_quarters(

@@ -2,6 +2,7 @@
 //! direct path plus one overlapping echo; each kept only if the shape
 //! check and the evidence rules pass.
 
+use super::check::CheckAs;
 use super::rules::*;
 use super::spans::{SINGLE_REFINE_SAMPLES, SMOOTH_REFINE_SAMPLES, TWO_PATH_CUT_SLACK};
 use super::{Accepted, Decider, Mode, TwoPathMiss, View};
@@ -217,7 +218,17 @@ impl Decider {
         };
         // Impulsive samples far from the model: leave them out, refit once.
         let mut verdict = if fit.rss.is_finite() {
-            self.check(a, b, &[tau], &fit, sigma2, clipped)
+            self.check(
+                a,
+                b,
+                &[tau],
+                &fit,
+                sigma2,
+                CheckAs {
+                    clipped,
+                    weak_pair: false,
+                },
+            )
         } else {
             Err(Rule::NotFinite)
         };
@@ -238,7 +249,17 @@ impl Decider {
                 );
                 tau = r.0;
                 fit = r.1;
-                verdict = self.check(a, b, &[tau], &fit, sigma2, clipped);
+                verdict = self.check(
+                    a,
+                    b,
+                    &[tau],
+                    &fit,
+                    sigma2,
+                    CheckAs {
+                        clipped,
+                        weak_pair: false,
+                    },
+                );
             }
         }
         let verdict = verdict.and_then(|()| {
@@ -469,10 +490,31 @@ impl Decider {
             }
         }
         let _ = impulses;
-        if !two_path_strong_enough(direct, sigma2, self.p.two_path_min_snr) {
+        // Below it, a weak pair (`weak_pair_min_snr_db`): edges longer
+        // than a click, and their energy checked for two clicks' below.
+        let strong = two_path_strong_enough(direct, sigma2, self.p.two_path_min_snr);
+        if !strong
+            && !weak_pair_allowed(
+                direct,
+                sigma2,
+                self.p.weak_pair_min_snr,
+                r2 - tau,
+                self.p.burst_len as f64,
+            )
+        {
             return Err(self.miss(Rule::TwoPathSnr));
         }
-        if let Err(rule) = self.check(a, b, &[tau, r2], &fit, sigma2, clipped) {
+        if let Err(rule) = self.check(
+            a,
+            b,
+            &[tau, r2],
+            &fit,
+            sigma2,
+            CheckAs {
+                clipped,
+                weak_pair: !strong,
+            },
+        ) {
             return Err(self.miss(rule));
         }
         if !self.strong_enough(fit.amp[0].min(eff), sigma2, mode) {

@@ -144,6 +144,8 @@ pub(crate) struct DecideParams {
     /// Least SNR (linear, `A²/2σ²` of the direct path) of an accepted
     /// two-path fit.
     two_path_min_snr: f64,
+    /// ... and of a weak pair (`weak_pair_min_snr_db`).
+    weak_pair_min_snr: f64,
     echo_guard_s: f64,
     carrier_hz: f64,
     sound_speed: f64,
@@ -311,6 +313,10 @@ impl Decider {
                 two_path: d.two_path,
                 two_path_min_snr: two_path_min_snr(
                     d.two_path_min_snr_db,
+                    config.waveform.duration_s * fs,
+                ),
+                weak_pair_min_snr: two_path_min_snr(
+                    d.weak_pair_min_snr_db,
                     config.waveform.duration_s * fs,
                 ),
                 echo_guard_s: d.echo_guard_s,

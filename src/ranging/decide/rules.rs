@@ -279,6 +279,36 @@ pub(super) fn energy_spread_like_a_pulse(explained: f64, densest: f64) -> bool {
     explained.is_finite() && explained > 0.0 && densest <= MAX_BURST_SHARE_EMPIRICAL * explained
 }
 
+/// Rule "a weak pair is two edges, not two clicks": a two-path fit below
+/// the two-path floor (a weak pair, `weak_pair_min_snr_db`) is a tone
+/// cancelled to its edges by an inverted echo a whole carrier period
+/// behind, each edge as long as the echo's delay; its explained energy
+/// (`explained`) must not sit in the two densest disjoint `BURST_S`
+/// stretches (`two_densest`) beyond `MAX_BURST_SHARE_EMPIRICAL`, the share
+/// the one-stretch rule allows ([`energy_spread_like_a_pulse`]). Two
+/// clicks a pulse length apart fill the pair's two edges, each within one
+/// stretch; a cancelled tone's edges longer than a click (the weak pair's
+/// delay is, [`weak_pair_allowed`]) spread over more.
+pub(super) fn edges_spread_like_a_pulse(explained: f64, two_densest: f64) -> bool {
+    energy_spread_like_a_pulse(explained, two_densest)
+}
+
+/// Rule "a weak pair's floor": a two-path fit whose direct path is below
+/// the two-path floor may still be taken when it reaches `weak_min_snr`
+/// ([`two_path_min_snr`] of `weak_pair_min_snr_db`) and its echo lies more
+/// than a click (`burst_len` samples, `BURST_S`) behind its direct path
+/// (`delay` samples): edges no longer than a click are each a click's
+/// shape, and only the full floor tells such a pair from clicks.
+pub(super) fn weak_pair_allowed(
+    direct: f64,
+    sigma2: f64,
+    weak_min_snr: f64,
+    delay: f64,
+    burst_len: f64,
+) -> bool {
+    delay > burst_len && two_path_strong_enough(direct, sigma2, weak_min_snr)
+}
+
 /// Rule "one complex amplitude": `q[j]` holds the normal equations
 /// `[Σu², Σuv, Σv², Σu·r, Σv·r]` of the residual `r` on the path basis over
 /// quarter `j` of a single path. The drop in residual that a separate
@@ -431,6 +461,9 @@ pub(crate) enum Rule {
     Guards,
     /// "A pulse is not a click" (`energy_spread_like_a_pulse`).
     ClickLike,
+    /// "A weak pair is two edges, not two clicks"
+    /// (`edges_spread_like_a_pulse`).
+    ClickPair,
     /// "One complex amplitude" (`amplitude_constant_over_quarters`).
     Quarters,
     /// "Evidence" (`explains_threshold` at the mode's share).
