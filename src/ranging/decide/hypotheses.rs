@@ -217,18 +217,12 @@ impl Decider {
             )
         };
         // Impulsive samples far from the model: leave them out, refit once.
+        let one_path = CheckAs {
+            clipped,
+            weak_pair: false,
+        };
         let mut verdict = if fit.rss.is_finite() {
-            self.check(
-                a,
-                b,
-                &[tau],
-                &fit,
-                sigma2,
-                CheckAs {
-                    clipped,
-                    weak_pair: false,
-                },
-            )
+            self.check(a, b, &[tau], &fit, sigma2, one_path)
         } else {
             Err(Rule::NotFinite)
         };
@@ -249,17 +243,7 @@ impl Decider {
                 );
                 tau = r.0;
                 fit = r.1;
-                verdict = self.check(
-                    a,
-                    b,
-                    &[tau],
-                    &fit,
-                    sigma2,
-                    CheckAs {
-                        clipped,
-                        weak_pair: false,
-                    },
-                );
+                verdict = self.check(a, b, &[tau], &fit, sigma2, one_path);
             }
         }
         let verdict = verdict.and_then(|()| {
