@@ -287,6 +287,17 @@ fn rejection_rules_accept_noise_levels_and_reject_excess() {
     assert!(energy_spread_like_a_pulse(1.0, 0.5));
     assert!(!energy_spread_like_a_pulse(f64::NAN, 0.1));
     assert!(!energy_spread_like_a_pulse(0.0, 0.0));
+    // Weak pair: two clicks fill two stretches; two edges longer than a
+    // click leave most of their energy outside the two densest.
+    assert!(!edges_spread_like_a_pulse(1.0, 0.97));
+    assert!(edges_spread_like_a_pulse(1.0, 0.6));
+    // Its floor: 6 dB (3.98 linear) at 40 samples; an echo 4 samples (a
+    // click, 0.1 ms at 40 kHz) behind is no weak pair however strong.
+    let weak = two_path_min_snr(6.0, 40.0);
+    let amp = |snr_db: f64| (2.0 * s2 * 10f64.powf(snr_db / 10.0)).sqrt();
+    assert!(weak_pair_allowed(amp(7.0), s2, weak, 8.4, 4.0));
+    assert!(!weak_pair_allowed(amp(5.0), s2, weak, 8.4, 4.0));
+    assert!(!weak_pair_allowed(amp(9.0), s2, weak, 4.0, 4.0));
 }
 
 #[test]
