@@ -308,7 +308,10 @@ pub fn run(s: &Soak) -> SoakReport {
     let t0 = Instant::now();
     let total_frames = (repeats as f64 * len_s * fsa).round() as u64;
     let done = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
-    // Memory: VmRSS every 0.5 s.
+    // Memory: VmRSS every 50 ms. The core decides five minutes of audio in
+    // about 4 s, and the writer's progress jumps by a pipe buffer at a
+    // time: at 0.5 s a run could leave no sample between 10 % and 50 %
+    // (seen in session 12's CI once the core got faster).
     let (d2, stop) = (
         done.clone(),
         std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)),
@@ -323,7 +326,7 @@ pub fn run(s: &Soak) -> SoakReport {
                 v.push((f, rss));
                 peak = peak.max(hwm);
             }
-            std::thread::sleep(Duration::from_millis(500));
+            std::thread::sleep(Duration::from_millis(50));
         }
         (v, peak)
     });
@@ -431,6 +434,9 @@ pub fn run(s: &Soak) -> SoakReport {
 /// Resident memory growth over the second half of the run, kB: the
 /// largest sample after 90 % minus the largest before 50 % (the first
 /// 10 % is start-up).
+///
+/// Panics, naming the samples, when either span holds none: a growth
+/// measured against a missing sample would be the whole footprint.
 pub fn rss_growth_kb(r: &SoakReport) -> i64 {
     let max_in = |a: f64, b: f64| {
         r.rss_kb
@@ -438,7 +444,14 @@ pub fn rss_growth_kb(r: &SoakReport) -> i64 {
             .filter(|(f, _)| (a..b).contains(f))
             .map(|x| x.1)
             .max()
-            .unwrap_or(0) as i64
+            .unwrap_or_else(|| {
+                panic!(
+                    "no RSS sample between {:.0} % and {:.0} % of the run: {:?}",
+                    100.0 * a,
+                    100.0 * b,
+                    r.rss_kb
+                )
+            }) as i64
     };
     max_in(0.9, 1.01) - max_in(0.1, 0.5)
 }
