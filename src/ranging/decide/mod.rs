@@ -108,6 +108,13 @@ impl View<'_> {
             0.0
         }
     }
+    /// The raw samples `[start, start + len)` as one slice, when the view
+    /// holds all of them (`raw_at` would read each of them as is).
+    #[inline]
+    fn raw_span(&self, start: i64, len: usize) -> Option<&[f32]> {
+        let i = usize::try_from(start - self.raw_base).ok()?;
+        self.raw.get(i..i.checked_add(len)?)
+    }
     #[inline]
     pub(crate) fn coarse_at(&self, q: i64) -> f32 {
         let i = q - self.coarse_base;

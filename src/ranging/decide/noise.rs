@@ -49,10 +49,9 @@ impl Decider {
             // as one slice when the view holds them all.
             let mut seg = [0.0f32; SEGMENT_LEN];
             let seg = &mut seg[..seg_len as usize];
-            let from = start - v.raw_base;
-            match v.raw.get(from.max(0) as usize..).filter(|_| from >= 0) {
-                Some(held) if held.len() >= seg.len() => seg.copy_from_slice(&held[..seg.len()]),
-                _ => {
+            match v.raw_span(start, seg.len()) {
+                Some(held) => seg.copy_from_slice(held),
+                None => {
                     for (i, y) in seg.iter_mut().enumerate() {
                         *y = v.raw_at(start + i as i64);
                     }

@@ -94,9 +94,7 @@ impl DecideScratch {
         self.clipped = 0;
         // The samples as one slice when the view holds them all (the
         // margins see to it): the same values, without a test per sample.
-        let held = (a - v.raw_base).max(0) as usize..(b - v.raw_base).max(0) as usize;
-        if a >= v.raw_base && a < b && held.end <= v.raw.len() {
-            let x = &v.raw[held];
+        if let Some(x) = v.raw_span(a, (b - a).max(0) as usize) {
             self.clipped = x.iter().map(|x| (x.abs() >= clip) as usize).sum();
             self.y.extend(x.iter().map(|&x| x as f64));
             // Every weight 1, as the loop below explains.
