@@ -76,9 +76,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let bounds: Vec<((f64, u64), [KnownLagScore; 2])> = bound_jobs
         .par_iter()
         .map(|&(s, k)| {
-            let a = known_lag(1000 + k, s, seconds, pfa)?;
-            let b = known_lag(1000 + k, s, seconds, GOAL_PFA)?;
-            Ok(((s, k), [a, b]))
+            let sums = known_lag(1000 + k, s, seconds)?;
+            Ok(((s, k), [sums.score(pfa), sums.score(GOAL_PFA)]))
         })
         .collect::<Result<_, tracking_buoy::synth::gate_trial::GateTrialError>>()?;
     let bound_at = |snr: f64, i: usize| {

@@ -31,7 +31,7 @@ mod joint;
 pub mod naive;
 mod onset;
 pub mod record;
-mod scan_tail;
+pub(crate) mod scan_tail;
 pub mod shape;
 
 pub use self::core::RangingCore;

@@ -15,6 +15,7 @@ use super::capture::CaptureSynth;
 use super::config::{Dropouts, SignalLevel, SynthConfig, SynthError};
 use super::propagation::LinearTrack;
 use super::scenario::DEFAULT_ENVELOPE;
+use crate::ranging::scan_tail::ScanTail;
 use crate::ranging::{RangingConfig, RangingCore, RangingError};
 use crate::waveform::Waveform;
 
@@ -217,9 +218,31 @@ const NOISE_LAGS: usize = 16;
 /// Their spacing, s.
 const NOISE_LAG_SPACING_S: f64 = 5e-3;
 
-/// The bound on any per-ping detector at false-alarm probability `pfa`
-/// on the trial's capture at `snr_db` (after the acquisition, which it
-/// does not need): a detector told each channel's true arrival time (and
+/// The known-lag detector's statistic on every scored ping of a capture
+/// ([`known_lag`]); [`KnownLag::score`] counts it against a threshold.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct KnownLag {
+    /// The channels' summed statistic of each scored ping (those whose
+    /// three arrivals lie inside the capture).
+    pub sums: Vec<f64>,
+}
+
+impl KnownLag {
+    /// The pings detected at false-alarm probability `pfa`: each sum
+    /// against the threshold that solves `Q₃(t) = pfa` (one cell).
+    pub fn score(&self, pfa: f64) -> KnownLagScore {
+        let threshold = ScanTail::default().threshold(3, 1.0, pfa);
+        KnownLagScore {
+            pings: self.sums.len(),
+            detected: self.sums.iter().filter(|&&x| x >= threshold).count(),
+        }
+    }
+}
+
+/// The bound on any per-ping detector, at the false-alarm probability
+/// [`KnownLag::score`] is given, on the trial's capture at `snr_db` (after
+/// the acquisition, which it does not need): a detector told each
+/// channel's true arrival time (and
 /// Doppler), not its amplitude or phase. Its statistic is the channels'
 /// sum of `|⟨x, w⟩|²` over its noise mean, `w` the pulse's complex template
 /// (`value_at` at phases 0 and π/2) at the true arrival: Gamma(3) in noise
@@ -228,12 +251,7 @@ const NOISE_LAG_SPACING_S: f64 = 5e-3;
 /// on each channel no test at that `pfa` that searches lags, as a track
 /// gate must, detects more. The noise mean is the statistic's average at
 /// `NOISE_LAGS` noise-only lags per channel and ping.
-pub fn known_lag(
-    seed: u64,
-    snr_db: f64,
-    seconds: f64,
-    pfa: f64,
-) -> Result<KnownLagScore, GateTrialError> {
+pub fn known_lag(seed: u64, snr_db: f64, seconds: f64) -> Result<KnownLag, GateTrialError> {
     let cfg = config(seed, snr_db, 0.0);
     let mut synth = CaptureSynth::new(cfg).map_err(GateTrialError::Synth)?;
     let fs = cfg.sample_rate_hz;
@@ -283,18 +301,7 @@ pub fn known_lag(
         }
         *level = sum / n.max(1) as f64;
     }
-    // Q₃(t) = pfa, by bisection (Q₃ falls with t).
-    let (mut lo, mut hi) = (0.0f64, 800.0f64);
-    for _ in 0..100 {
-        let mid = 0.5 * (lo + hi);
-        if crate::ranging::gate::gamma_tail(3, mid) > pfa {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let threshold = 0.5 * (lo + hi);
-    let mut score = KnownLagScore::default();
+    let mut sums = Vec::with_capacity(scored.len());
     for t in &scored {
         let mut sum = 0.0;
         let mut whole = true;
@@ -306,9 +313,8 @@ pub fn known_lag(
             }
         }
         if whole {
-            score.pings += 1;
-            score.detected += usize::from(sum >= threshold);
+            sums.push(sum);
         }
     }
-    Ok(score)
+    Ok(KnownLag { sums })
 }
