@@ -64,22 +64,28 @@ impl Decider {
         // `burst_len` samples (a ring of per-sample contributions).
         let mut ring = [0.0f64; BURST_RING];
         let (mut explained, mut in_ring, mut densest) = (0.0, 0.0, f64::NEG_INFINITY);
-        // The ring's sum at each of the last `burst_len` samples, and the
-        // largest sum of a stretch ending `burst_len` or more samples ago:
-        // the two densest disjoint stretches hold at most `two_densest`.
+        // For a weak pair: the ring's sum at each of the last `burst_len`
+        // samples, and the largest sum of a stretch ending `burst_len` or
+        // more samples ago; the two densest disjoint stretches hold at most
+        // `two_densest`.
         let mut sums = [0.0f64; BURST_RING];
         let (mut earlier, mut two_densest) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let mut two_stretches = |slot: usize, m: usize, in_ring: f64| {
+            if how.weak_pair {
+                if m >= self.p.burst_len {
+                    earlier = earlier.max(sums[slot]);
+                }
+                sums[slot] = in_ring;
+                two_densest = two_densest.max(in_ring + earlier);
+            }
+        };
         for m in 0..b - a {
             let slot = m % self.p.burst_len;
             in_ring -= ring[slot];
             ring[slot] = 0.0;
-            if m >= self.p.burst_len {
-                earlier = earlier.max(sums[slot]);
-            }
             let w = self.s.w[a + m];
             if w == 0.0 {
-                sums[slot] = in_ring;
-                two_densest = two_densest.max(in_ring + earlier);
+                two_stretches(slot, m, in_ring);
                 continue;
             }
             let n = m as f64;
@@ -103,8 +109,7 @@ impl Decider {
             in_ring += c;
             explained += c;
             densest = f64::max(densest, in_ring);
-            sums[slot] = in_ring;
-            two_densest = two_densest.max(in_ring + earlier);
+            two_stretches(slot, m, in_ring);
             if n < first.floor() {
                 lead_e += w * r * r;
                 lead_n += w;
