@@ -699,28 +699,29 @@ pub fn p95_against_bound<'a>(
     rows: impl Iterator<Item = &'a (SweepScenario, ScenarioScore)>,
 ) -> Option<BoundP95> {
     let mut abs = Vec::new();
-    let mut sigmas = Vec::new();
+    // Each scenario's bound and its number of fixes: the mixture's weights.
+    let mut bounds = Vec::new();
     for (_, s) in rows {
-        if s.crb_m.is_finite() && s.crb_m > 0.0 {
+        if s.crb_m.is_finite() && s.crb_m > 0.0 && !s.errors_m.is_empty() {
             abs.extend(s.errors_m.iter().map(|e| e.abs()));
-            sigmas.extend(core::iter::repeat(s.crb_m).take(s.errors_m.len()));
+            bounds.push((s.crb_m, s.errors_m.len() as f64));
         }
     }
     if abs.is_empty() {
         return None;
     }
     abs.sort_by(f64::total_cmp);
-    let n = sigmas.len() as f64;
+    let n = abs.len() as f64;
     let tail = |x: f64| {
-        sigmas
+        bounds
             .iter()
-            .map(|&sd| crate::ranging::crb::erfc(x / (sd * core::f64::consts::SQRT_2)))
+            .map(|&(sd, k)| k * crate::ranging::crb::erfc(x / (sd * core::f64::consts::SQRT_2)))
             .sum::<f64>()
             / n
     };
     // The mixture's two-sided tail falls from 1 at 0; bisect for 0.05
     // between 0 and 3 of the largest σ (each tail is below 0.003 there).
-    let (mut lo, mut hi) = (0.0, 3.0 * sigmas.iter().cloned().fold(0.0, f64::max));
+    let (mut lo, mut hi) = (0.0, 3.0 * bounds.iter().map(|b| b.0).fold(0.0, f64::max));
     for _ in 0..100 {
         let mid = 0.5 * (lo + hi);
         if tail(mid) > 0.05 {
