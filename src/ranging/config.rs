@@ -60,8 +60,15 @@ pub struct DetectionConfig {
     /// goals cover ("from 6 dB up"): the specification's floor, not a
     /// derivation. At or above `two_path_min_snr_db`: no weak pairs.
     pub weak_pair_min_snr_db: f32,
-    /// Longest echo delay the two-path fit considers, as a fraction of the
-    /// pulse length (below 1: a longer burst is not explained as two pulses).
+    /// Longest echo delay the two-path fit considers beyond the pulse's
+    /// drive, as a fraction of its support (default 0.8: only a ringing
+    /// pulse, a resonator, reaches past its drive). An echo always reaches
+    /// over the whole drive, held for a tone to the longest delay at which
+    /// a keyed tone burst as long as the pair fails the shape check
+    /// (`decide::rules::burst_safe_delay`: 34 samples of the rectangular
+    /// 1 ms pulse at 40 kHz and the default `shape_tolerance`, 41 at 48 kHz,
+    /// 83 at 96 kHz; a shaped pulse fits the burst's keyed edges too badly
+    /// to be held).
     pub max_echo_delay_fraction: f64,
     /// Length of the leading part used to locate the start of a direct path
     /// overlapped by an echo, s.

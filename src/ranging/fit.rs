@@ -1305,7 +1305,7 @@ pub(crate) fn solve_normal(
 /// positive definite). Entries of `x` from `k` on are 0. The one
 /// factorisation behind [`solve_normal`] and `solve_schur`.
 #[inline(always)]
-fn cholesky_solve<const N: usize>(
+pub(crate) fn cholesky_solve<const N: usize>(
     g: &[[f64; N]; N],
     r: &[f64; N],
     k: usize,

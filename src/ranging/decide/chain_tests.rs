@@ -21,8 +21,8 @@ enum Event {
     Pulse { snr_db: f64 },
     /// The pulse and an echo of gain `gain` `delay` samples later.
     Echo { snr_db: f64, gain: f64, delay: f64 },
-    /// A 10 kHz burst of `len_s` (not the pulse's 1 ms) at 20 dB.
-    Burst { len_s: f64 },
+    /// A keyed 10 kHz burst of `len_s` (not the pulse's 1 ms).
+    Burst { len_s: f64, snr_db: f64 },
     /// A snapping-shrimp click's in-band part: peak `peak_fs`, 50 µs
     /// decay, ringing at the carrier (the component of a broadband click
     /// the matched filter passes; one ringing far off the carrier raises
@@ -92,10 +92,10 @@ fn render(event: Event, wf: &Waveform, t0: f64, seed: u64) -> Vec<f32> {
             pulse(&mut y, t0, amplitude(snr_db), wf);
             pulse(&mut y, t0 + delay, gain * amplitude(snr_db), wf);
         }
-        Event::Burst { len_s } => pulse(
+        Event::Burst { len_s, snr_db } => pulse(
             &mut y,
             t0,
-            amplitude(20.0),
+            amplitude(snr_db),
             &Waveform::tone(10_000.0, len_s),
         ),
         Event::Click { peak_fs } => click(&mut y, t0, peak_fs),
@@ -117,6 +117,16 @@ fn decide_alone(config: &RangingConfig, raw: &[f32]) -> (Option<ChannelArrival>,
         config.detection.detector,
     );
     let mut d = Decider::new(config, &coarse);
+    decide_with(&mut d, &coarse, config, raw)
+}
+
+/// [`decide_alone`] by a given decider.
+fn decide_with(
+    d: &mut Decider,
+    coarse: &Coarse,
+    config: &RangingConfig,
+    raw: &[f32],
+) -> (Option<ChannelArrival>, Trace) {
     let lags = (raw.len() - coarse.span()) / coarse.step();
     let c: Vec<f32> = (0..lags as i64)
         .map(|q| coarse.naive(raw, 0, q) as f32)
@@ -165,14 +175,20 @@ fn decision_chain_table_names_the_deciding_rule() {
         // pulse: the residual rule.
         (
             "short burst 0.4 ms",
-            Event::Burst { len_s: 0.4e-3 },
+            Event::Burst {
+                len_s: 0.4e-3,
+                snr_db: 20.0,
+            },
             Rejected(&[Rule::Residual]),
         ),
         // A 5 ms burst fills the guards around any 1 ms fit, which the
         // total residual counts first.
         (
             "long burst 5 ms",
-            Event::Burst { len_s: 5e-3 },
+            Event::Burst {
+                len_s: 5e-3,
+                snr_db: 20.0,
+            },
             Rejected(&[Rule::Residual]),
         ),
         // A strong click raises a candidate; the fit's energy sits in one
@@ -630,4 +646,55 @@ fn a_tone_cancelled_to_its_edges_below_the_two_path_floor_is_a_weak_pair() {
     }
     assert_eq!(pairs, 0);
     assert!(click_pair_rejections > 0, "the rule was never reached");
+}
+
+/// A keyed tone burst as long as the longest pair the two-path fit may
+/// take (1 ms rectangular pulse at 40 kHz: 34 samples, `burst_safe_delay`)
+/// is no arrival, at 30 dB; nor one two pulses long. With the delay let
+/// out to 38 samples (a decider whose buffers hold it), the burst as long
+/// as that pair passes as one (`R/E` 0.024 against the 0.05 tolerance):
+/// the hold is what rejects it.
+#[test]
+fn a_keyed_burst_as_long_as_the_longest_pair_is_no_arrival() {
+    let wf = Waveform::tone(10e3, 1e-3);
+    let config = RangingConfig {
+        waveform: wf,
+        ..RangingConfig::default()
+    };
+    let coarse = Coarse::new(&wf, FS, config.detection.detector);
+    let w = window_for(&config, 1);
+    let t0 = w.n0 as f64 + START;
+    let held = Decider::new(&config, &coarse).pulse.max_delta;
+    assert_eq!(held, 34);
+    let (mut found_held, mut found_let_out) = (vec![], 0);
+    for seed in 1..=6u64 {
+        for len in [held, 40] {
+            let burst = Event::Burst {
+                len_s: (40 + len) as f64 / FS,
+                snr_db: 30.0,
+            };
+            let (got, _) = decide_alone(&config, &render(burst, &wf, t0, seed));
+            if got.is_some() {
+                found_held.push((seed, len));
+            }
+        }
+        // Buffers sized for a 1.2 ms pulse hold the let-out delay.
+        let sizing = RangingConfig {
+            waveform: Waveform::tone(10e3, 1.2e-3),
+            ..config
+        };
+        let mut d = Decider::new(&sizing, &coarse);
+        let mut unit = Vec::with_capacity(Decider::unit_len(&coarse));
+        d.set_waveform(&config, &coarse, &mut unit);
+        d.pulse.max_delta = 38;
+        assert_eq!(d.spans().fits(&d.p.buffers), Ok(()));
+        let burst = Event::Burst {
+            len_s: 78.0 / FS,
+            snr_db: 30.0,
+        };
+        let (got, _) = decide_with(&mut d, &coarse, &config, &render(burst, &wf, t0, seed));
+        found_let_out += usize::from(got.is_some());
+    }
+    assert!(found_held.is_empty(), "{found_held:?}");
+    assert!(found_let_out >= 5, "{found_let_out} of 6");
 }

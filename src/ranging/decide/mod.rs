@@ -271,6 +271,26 @@ struct Accepted {
     hypothesis: Hypothesis,
 }
 
+/// The two-path fit's longest echo delay, samples: `cap`, held for a tone
+/// to the longest at which the shape check rejects a keyed tone burst as
+/// long as the pair ([`burst_safe_delay`]). `cap` (`echo_delay_cap`) is
+/// the pulse's drive length, or `max_echo_delay_fraction` of its support
+/// where that is longer (a ringing pulse, whose tail an echo can overlap).
+fn echo_delay_cap(config: &RangingConfig, model: &PulseModel) -> i64 {
+    let of_support = config.detection.max_echo_delay_fraction * model.len_samples;
+    let drive = config.waveform.duration_s * model.fs;
+    (of_support.max(drive).floor() as i64).max(2)
+}
+
+fn held_delta(config: &RangingConfig, model: &PulseModel, cap: i64) -> i64 {
+    if !model.tone {
+        return cap;
+    }
+    let tol = config.detection.shape_tolerance as f64;
+    let safe = burst_safe_delay(&config.waveform, model.fs, tol, cap.max(0) as usize);
+    (safe as i64).max(2)
+}
+
 impl Decider {
     pub fn new(config: &RangingConfig, coarse: &Coarse) -> Decider {
         let fs = config.sample_rate_hz;
@@ -281,7 +301,7 @@ impl Decider {
         let lead_g = ((d.lead_guard_s * fs).ceil() as i64).max(2);
         let trail_g = ((d.trail_guard_s * fs).ceil() as i64).max(2);
         let lead_len = ((d.leading_fit_s * fs).round() as i64).clamp(2, ds);
-        let max_delta = ((d.max_echo_delay_fraction * model.len_samples).floor() as i64).max(2);
+        let max_delta = held_delta(config, &model, echo_delay_cap(config, &model));
         let hu = (0..ds)
             .map(|i| config.waveform.value_at(i as f64 / fs, 0.0))
             .collect();
@@ -413,8 +433,7 @@ impl Decider {
             return;
         }
         self.pulse.lead_len = ((d.leading_fit_s * fs).round() as i64).clamp(2, ds);
-        self.pulse.max_delta =
-            ((d.max_echo_delay_fraction * model.len_samples).floor() as i64).max(2);
+        self.pulse.max_delta = held_delta(config, &model, echo_delay_cap(config, &model));
         let wf = config.waveform;
         self.pulse.hu.clear();
         self.pulse
@@ -433,6 +452,11 @@ impl Decider {
         self.pulse.ds = ds;
         self.pulse.model = model;
         self.pulse.tol = d.shape_tolerance as f64;
+        // A delay longer than the buffers were sized for (a pulse held
+        // shorter there) is shortened to fit.
+        while self.pulse.max_delta > 2 && self.spans().fits(&self.p.buffers).is_err() {
+            self.pulse.max_delta -= 1;
+        }
         debug_assert_eq!(self.spans().fits(&self.p.buffers), Ok(()));
     }
 

@@ -5,6 +5,7 @@
 //! chain", lists them all).
 
 use crate::ranging::fit::TREND_TERMS;
+use crate::waveform::Waveform;
 
 /// Coarse outputs sampled for the noise median, at most. In noise the
 /// coarse power is exponential with mean μ; the median of n samples has a
@@ -248,6 +249,99 @@ pub(super) fn chi2_upper(n: f64) -> f64 {
     let n = n.max(1.0);
     let h = 2.0 / (9.0 * n);
     n * (1.0 - h + SHAPE_Z * h.sqrt()).powi(3)
+}
+
+/// The least share of its model energy a two-path fit leaves in its
+/// residual, `R/E`, when the pair (two pulses `wf`, `d` samples apart at
+/// `fs`, each with its own complex amplitude) is fitted by least squares
+/// to a rectangular tone burst as long as the pair's drive, `len + d`
+/// samples (`len` the pulse's drive): an interferer, a tone keyed on and
+/// off, whose carrier phase is free (the least over it).
+///
+/// Rectangular pulse, continuous, in complex baseband, `f = d/len`: by
+/// symmetry both amplitudes are equal, `a = B/(2 − f)`, the residual is
+/// `R = len·B²·f(1 − f)/(2 − f)` and the model energy (the overlap counted
+/// as `(2a)²`, as `LsFit::path_energy` does) `E = 2·len·B²/(2 − f)`, so
+/// `R/E = f(1 − f)/2`. Sampled, that holds where the overlap is a whole or
+/// half number of carrier periods; between, the two quadratures' overlap
+/// lets the fit do up to ~30 % better, and a shaped pulse fits the burst's
+/// keyed edges worse: hence the sampled least squares on the pulse itself.
+///
+/// The burst's phase `φ` enters linearly (`y(φ) = cos φ·y₀ + sin φ·y₁`),
+/// so `R` and `E` are quadratic forms in `(cos φ, sin φ)` and their least
+/// ratio is the smaller generalised eigenvalue of the two 2 × 2 forms.
+pub(crate) fn burst_pair_misfit(wf: &Waveform, fs: f64, d: usize) -> f64 {
+    use core::f64::consts::FRAC_PI_2;
+    let delay = d as f64;
+    let burst = Waveform::tone(wf.carrier_hz, wf.duration_s + delay / fs);
+    let n = (wf.support_s() * fs).ceil() as usize + d + 1;
+    let (mut g, mut r, mut yy) = ([[0.0f64; 4]; 4], [[0.0f64; 4]; 2], [[0.0f64; 2]; 2]);
+    for i in 0..n {
+        let (t0, t1) = (i as f64 / fs, (i as f64 - delay) / fs);
+        let b = [
+            wf.value_at(t0, 0.0),
+            wf.value_at(t0, FRAC_PI_2),
+            wf.value_at(t1, 0.0),
+            wf.value_at(t1, FRAC_PI_2),
+        ];
+        let y = [burst.value_at(t0, 0.0), burst.value_at(t0, FRAC_PI_2)];
+        for k in 0..2 {
+            for l in 0..2 {
+                yy[k][l] += y[k] * y[l];
+            }
+        }
+        for p in 0..4 {
+            for k in 0..2 {
+                r[k][p] += b[p] * y[k];
+            }
+            for q in 0..=p {
+                g[p][q] += b[p] * b[q];
+            }
+        }
+    }
+    let scale = g[0][0].max(g[2][2]);
+    let solve = |k: usize| crate::ranging::fit::cholesky_solve(&g, &r[k], 4, scale);
+    let (Some(x0), Some(x1)) = (solve(0), solve(1)) else {
+        // (d = 0: the two paths are one.)
+        return 0.0;
+    };
+    // Projections' inner products `p_k·p_l = x_kᵀ r_l`; the residuals are
+    // orthogonal to them, so `r_k·r_l = y_k·y_l − p_k·p_l`.
+    let dot = |x: &[f64; 4], l: usize| (0..4).map(|p| x[p] * r[l][p]).sum::<f64>();
+    let e = [[dot(&x0, 0), dot(&x0, 1)], [dot(&x1, 0), dot(&x1, 1)]];
+    let e01 = 0.5 * (e[0][1] + e[1][0]);
+    let m = [
+        [yy[0][0] - e[0][0], yy[0][1] - e01],
+        [yy[0][1] - e01, yy[1][1] - e[1][1]],
+    ];
+    // det(M − λ·E) = 0: a·λ² + b·λ + c.
+    let a = e[0][0] * e[1][1] - e01 * e01;
+    let b = -(m[0][0] * e[1][1] + m[1][1] * e[0][0] - 2.0 * m[0][1] * e01);
+    let c = m[0][0] * m[1][1] - m[0][1] * m[0][1];
+    if a <= DENOM_FLOOR * e[0][0].max(e[1][1]).powi(2) {
+        return 0.0;
+    }
+    let disc = (b * b - 4.0 * a * c).max(0.0);
+    ((-b - disc.sqrt()) / (2.0 * a)).max(0.0)
+}
+
+/// The longest echo delay, samples, up to `cap`, the two-path fit may take
+/// for the pulse `wf` at `fs` and shape tolerance `tol`: every delay from
+/// half the pulse's drive up to it leaves a keyed tone burst as long as
+/// the pair more than `tol` of its energy ([`burst_pair_misfit`]), so the
+/// shape check rejects such a burst, noise-free. (At the drive's length a
+/// rectangular pair is a burst two pulses long, exactly; at half of it the
+/// misfit is 1/8, so from `tol ≥ 1/8` on a rectangular pulse's delay is
+/// held there. Longer bursts differ from the pair beyond its ends, where
+/// the guards see them: `guard_quiet`.) At the default 0.05 the 1 ms
+/// rectangular tone is held to 34 samples at 40 kHz, 41 at 48 kHz and 83
+/// at 96 kHz; a shaped pulse (raised-cosine edges of 0.3 ms, a resonator)
+/// never fits the burst's keyed edges that well, and keeps `cap`.
+pub(crate) fn burst_safe_delay(wf: &Waveform, fs: f64, tol: f64, cap: usize) -> usize {
+    let half = ((wf.duration_s * fs).round().max(1.0) as usize).div_ceil(2);
+    (half + 1..=cap)
+        .find(|&d| burst_pair_misfit(wf, fs, d) <= tol)
+        .map_or(cap, |d| d - 1)
 }
 
 /// Rule "explained down to the noise": the residual `rss` of a fit with

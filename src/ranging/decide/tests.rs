@@ -467,3 +467,86 @@ fn the_shortest_stated_echo_delay_is_on_the_grid() {
         assert_eq!(rules::min_echo_delay_samples(fs), samples, "{fs}");
     }
 }
+
+/// `burst_pair_misfit` against an independent least squares (nalgebra's
+/// SVD on the dense basis, the least over 256 burst phases), and against
+/// the closed form `f(1 − f)/2` where the overlap is whole carrier periods
+/// (4 samples a period at 40 kHz).
+#[test]
+fn a_pair_fits_a_burst_as_long_as_itself_to_f_one_minus_f_over_two() {
+    use crate::waveform::Envelope;
+    use nalgebra::{DMatrix, DVector};
+    let fs = 40e3;
+    for wf in [
+        Waveform::tone(10e3, 1e-3),
+        Waveform::tone(10e3, 1e-3).with_ramps(1e-4),
+        Waveform::tone(10e3, 1e-3).with_envelope(Envelope::Resonator { q: 8.0 }),
+    ] {
+        for d in [20usize, 27, 32, 35, 37, 60] {
+            let burst = Waveform::tone(10e3, 1e-3 + d as f64 / fs);
+            let n = (wf.support_s() * fs).ceil() as usize + d + 1;
+            let basis = DMatrix::from_fn(n, 4, |i, j| {
+                let t = (i as f64 - if j < 2 { 0.0 } else { d as f64 }) / fs;
+                wf.value_at(t, if j % 2 == 0 { 0.0 } else { 0.5 * PI })
+            });
+            let svd = basis.clone().svd(true, true);
+            let mut least = f64::INFINITY;
+            for k in 0..256 {
+                let phi = PI * k as f64 / 256.0;
+                let y = DVector::from_fn(n, |i, _| burst.value_at(i as f64 / fs, phi));
+                let model = &basis * svd.solve(&y, 1e-12).unwrap();
+                least = least.min((&y - &model).norm_squared() / model.norm_squared());
+            }
+            let got = burst_pair_misfit(&wf, fs, d);
+            // The phase grid's least lies at or just above the exact one.
+            assert!(
+                got <= least * (1.0 + 1e-9) && got >= least * (1.0 - 1e-3),
+                "{wf:?} d {d}: {got} vs {least}"
+            );
+            if wf.envelope.is_rectangular() && d <= 40 && (40 - d) % 4 == 0 {
+                let f = d as f64 / 40.0;
+                assert!((got - f * (1.0 - f) / 2.0).abs() < 1e-9, "d {d}: {got}");
+            }
+        }
+    }
+}
+
+/// The held delay is the last of the run of burst-rejecting delays from
+/// half a pulse, at each rate, and the decider keeps to it; a shaped pulse
+/// keeps the configured cap.
+#[test]
+fn the_two_path_delay_is_held_where_a_burst_as_long_as_the_pair_fails() {
+    use crate::waveform::Envelope;
+    let tol = crate::ranging::config::DetectionConfig::default().shape_tolerance as f64;
+    let rect = Waveform::tone(10e3, 1e-3);
+    for (fs, want) in [(40e3, 34), (48e3, 41), (96e3, 83)] {
+        let cap = (fs * 1e-3) as usize;
+        let d = burst_safe_delay(&rect, fs, tol, cap);
+        assert_eq!(d, want, "fs {fs}");
+        assert!(burst_pair_misfit(&rect, fs, d) > tol);
+        assert!(burst_pair_misfit(&rect, fs, d + 1) <= tol);
+        for wf in [
+            rect,
+            rect.with_ramps(3e-4),
+            rect.with_envelope(Envelope::Resonator { q: 8.0 }),
+        ] {
+            let config = RangingConfig {
+                sample_rate_hz: fs,
+                waveform: wf,
+                ..RangingConfig::default()
+            };
+            let coarse = Coarse::new(&wf, fs, config.detection.detector);
+            let cap = (config.detection.max_echo_delay_fraction * wf.support_s() * fs)
+                .floor()
+                .max((wf.duration_s * fs).floor());
+            let held = Decider::new(&config, &coarse).pulse.max_delta;
+            if wf.envelope.is_rectangular() {
+                assert_eq!(held, want as i64, "fs {fs}");
+            } else {
+                assert_eq!(held, cap as i64, "fs {fs} {wf:?}");
+            }
+        }
+    }
+    // From a tolerance of 1/8 on, no delay past half a pulse rejects.
+    assert_eq!(burst_safe_delay(&rect, 40e3, 0.2, 40), 20);
+}
