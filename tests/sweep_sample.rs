@@ -107,7 +107,9 @@ const OVERHEAD: Levels = Levels {
 /// before the front end 67.98 %, 44 false, p95 2.14 m, max 19.68 m,
 /// RMSE/CRB 261).
 const HARBOUR: Levels = Levels {
-    min_detection: 0.969,
+    // Issue 8's goal itself (session 13: met on the full seed-1 sweep,
+    // 97.1 %), 1.6 points under this sample's 98.61 %.
+    min_detection: 0.97,
     max_false_fixes: 6,
     max_p95_m: 0.115,
     max_max_m: 9.7,
