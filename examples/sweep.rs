@@ -38,16 +38,6 @@ macro_rules! out {
     }};
 }
 
-/// Whether channel A's first-ping echo delays lie in issue 8 item 2's
-/// stated ranges: surface echo 0.05–0.6 ms, bottom echo 2–15 ms behind the
-/// direct path (a missing echo is in range).
-fn stated_delays(s: &ScenarioScore) -> bool {
-    s.surface_delay_s
-        .map_or(true, |d| (0.05e-3..=0.6e-3).contains(&d))
-        && s.bottom_delay_s
-            .map_or(true, |d| (2e-3..=15e-3).contains(&d))
-}
-
 fn arg<T: std::str::FromStr>(args: &[String], name: &str) -> Option<T> {
     let i = args.iter().position(|a| a == name)?;
     match args.get(i + 1).map(|v| v.parse()) {
@@ -201,7 +191,7 @@ fn main() {
         }
     };
     if let Some(keep) = delays {
-        rows.retain(|r| stated_delays(&r.1) == keep);
+        rows.retain(|r| r.1.in_stated_echo_ranges() == keep);
     }
     out!(
         "{n} scenarios of seed {seed}, {seconds} s each ({:.0} s of capture), in {:.1} s wall\n",
@@ -230,7 +220,7 @@ fn main() {
         for (label, keep) in [("stated", true), ("outside", false)] {
             let sel: Vec<_> = rows
                 .iter()
-                .filter(|r| r.0.class == class && stated_delays(&r.1) == keep)
+                .filter(|r| r.0.class == class && r.1.in_stated_echo_ranges() == keep)
                 .cloned()
                 .collect();
             if !sel.is_empty() {
@@ -296,7 +286,7 @@ fn main() {
                 let part: Vec<_> = sel
                     .iter()
                     .copied()
-                    .filter(|r| stated_delays(&r.1) == keep)
+                    .filter(|r| r.1.in_stated_echo_ranges() == keep)
                     .collect();
                 bound_row(&format!("{} {label}", class.name()), &part);
             }

@@ -18,7 +18,9 @@
 //! about that when one scenario's geometry changes outcome). Invented fixes
 //! (noise-only windows) must stay at the measured 0.
 
-use tracking_buoy::synth::sweep::{run_serial, summarize, ClassSummary, SweepClass, CLASSES};
+use tracking_buoy::synth::sweep::{
+    run_serial, summarize, ClassSummary, ScenarioScore, SweepClass, SweepScenario, CLASSES,
+};
 
 const SEED: u64 = 2026;
 const PER_CLASS: u64 = 50;
@@ -170,16 +172,19 @@ fn goal(class: SweepClass) -> Goal {
     }
 }
 
-fn measure(class: SweepClass) -> ClassSummary {
+/// The class's scenarios of the sample, scored.
+fn measure(class: SweepClass) -> Vec<(SweepScenario, ScenarioScore)> {
     let k = CLASSES.iter().position(|&c| c == class).unwrap() as u64;
     let indices = (0..PER_CLASS).map(|j| k + CLASSES.len() as u64 * j);
     let rows = run_serial(SEED, indices, SECONDS).expect("every draw is a valid scenario");
     assert!(rows.iter().all(|r| r.0.class == class));
-    summarize(rows.iter())
+    rows
 }
 
-fn check(class: SweepClass, lim: &Levels) {
-    let s = measure(class);
+/// Asserts the class's levels; returns its scored scenarios.
+fn check(class: SweepClass, lim: &Levels) -> Vec<(SweepScenario, ScenarioScore)> {
+    let rows = measure(class);
+    let s: ClassSummary = summarize(rows.iter());
     let g = goal(class);
     let ratio_ok = |limit: f64| !s.rmse_over_crb.is_finite() || s.rmse_over_crb <= limit;
     let goal_met = s.detection >= g.min_detection
@@ -224,6 +229,7 @@ fn check(class: SweepClass, lim: &Levels) {
         "RMSE/CRB {}",
         s.rmse_over_crb
     );
+    rows
 }
 
 #[test]
@@ -233,7 +239,24 @@ fn open_water() {
 
 #[test]
 fn shallow_water() {
-    check(SweepClass::Shallow, &SHALLOW);
+    let rows = check(SweepClass::Shallow, &SHALLOW);
+    // Issue 8 item 2's ≥ 99 % detected, asserted at the goal itself on the
+    // draws whose echo delays lie in its stated ranges (measured: 100.00 %
+    // of the 24 draws here, session 13; 99.5 % of 168 on the full seed-1
+    // sweep).
+    let stated: Vec<_> = rows
+        .into_iter()
+        .filter(|r| r.1.in_stated_echo_ranges())
+        .collect();
+    let s = summarize(stated.iter());
+    println!(
+        "shallow, stated echo ranges: {} scenarios, detection {:.2} %, {} false",
+        s.scenarios,
+        s.detection * 100.0,
+        s.false_fixes
+    );
+    assert!(s.scenarios >= 20, "{} stated draws", s.scenarios);
+    assert!(s.detection >= 0.99, "detection {}", s.detection);
 }
 
 #[test]

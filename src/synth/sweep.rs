@@ -484,6 +484,17 @@ impl ScenarioScore {
     pub fn rmse_m(&self) -> f64 {
         rms(&self.errors_m)
     }
+
+    /// Whether channel A's first-ping echo delays lie in issue 8 item 2's
+    /// stated ranges: surface echo 0.05–0.6 ms, bottom echo 2–15 ms behind
+    /// the direct path (a missing echo is in range).
+    pub fn in_stated_echo_ranges(&self) -> bool {
+        self.surface_delay_s
+            .map_or(true, |d| (0.05e-3..=0.6e-3).contains(&d))
+            && self
+                .bottom_delay_s
+                .map_or(true, |d| (2e-3..=15e-3).contains(&d))
+    }
 }
 
 fn rms(e: &[f64]) -> f64 {
