@@ -292,6 +292,34 @@ fn main() {
             }
         }
     }
+    // What reaches geolocation: the emitted pings whose three ranges pass
+    // the eq. (1)–(3) check, and of them those with a range > 0.5 m off.
+    out!();
+    out!("Triples that pass the eq. (1)-(3) check (what a pipeline turns into fixes):");
+    out!(
+        "| {:<17} | {:>8} | {:>16} |",
+        "class",
+        "triples",
+        "a range > 0.5 m"
+    );
+    out!("|{:-<19}|{:-<10}|{:-<18}|", "", "", "");
+    let triple_row =
+        |name: &str, sel: &mut dyn Iterator<Item = &(SweepScenario, ScenarioScore)>| {
+            let s = summarize(sel);
+            out!(
+                "| {:<17} | {:>8} | {:>16} |",
+                name,
+                s.checked_triples,
+                s.false_triples
+            );
+        };
+    for class in CLASSES {
+        triple_row(
+            class.name(),
+            &mut rows.iter().filter(|r| r.0.class == class),
+        );
+    }
+    triple_row("all", &mut rows.iter());
     if let Some((path, file)) = scores {
         if let Err(e) = write_scores(file, &rows) {
             eprintln!("sweep: {path}: {e}");

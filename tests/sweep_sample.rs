@@ -13,7 +13,9 @@
 //! prints its class's measured levels.
 //!
 //! Margins: detection 2 percentage points below the measured rate; counts of
-//! false fixes 15 % (at least 3) above the measured count, rounded up; p95, max and
+//! false fixes and of false triples passing the eq. (1)–(3) check (session
+//! 13, measured 0 / 0 / 1 / 1 / 0 in the class order below) 15 % (at least
+//! 3) above the measured count, rounded up; p95, max and
 //! RMSE/CRB 25 % above the measured value (a 50-scenario class's p95 moves by
 //! about that when one scenario's geometry changes outcome). Invented fixes
 //! (noise-only windows) must stay at the measured 0.
@@ -32,6 +34,9 @@ struct Levels {
     min_detection: f64,
     /// Fixes more than 0.5 m off, at most.
     max_false_fixes: usize,
+    /// Triples passing the eq. (1)–(3) check with a range more than 0.5 m
+    /// off (wrong fixes that reach geolocation), at most.
+    max_false_triples: usize,
     /// 95th percentile of |error|, m, at most.
     max_p95_m: f64,
     /// Largest |error|, m, at most.
@@ -64,6 +69,7 @@ struct Goal {
 const OPEN: Levels = Levels {
     min_detection: 0.98,
     max_false_fixes: 3,
+    max_false_triples: 3,
     max_p95_m: 0.045,
     max_max_m: 0.205,
     max_rmse_over_crb: 1.30,
@@ -77,6 +83,7 @@ const OPEN: Levels = Levels {
 const SHALLOW: Levels = Levels {
     min_detection: 0.904,
     max_false_fixes: 3,
+    max_false_triples: 3,
     max_p95_m: 0.121,
     max_max_m: 0.60,
     max_rmse_over_crb: 2.29,
@@ -90,6 +97,7 @@ const SHALLOW: Levels = Levels {
 const OVERHEAD: Levels = Levels {
     min_detection: 0.970,
     max_false_fixes: 3,
+    max_false_triples: 3,
     max_p95_m: 0.074,
     max_max_m: 0.69,
     max_rmse_over_crb: 1.80,
@@ -113,6 +121,7 @@ const HARBOUR: Levels = Levels {
     // 97.1 %), 1.6 points under this sample's 98.61 %.
     min_detection: 0.97,
     max_false_fixes: 6,
+    max_false_triples: 3,
     max_p95_m: 0.115,
     max_max_m: 9.7,
     max_rmse_over_crb: 3.5,
@@ -127,6 +136,7 @@ const HARBOUR: Levels = Levels {
 const CLIPPED: Levels = Levels {
     min_detection: 0.98,
     max_false_fixes: 3,
+    max_false_triples: 3,
     max_p95_m: 0.0319,
     max_max_m: 0.097,
     max_rmse_over_crb: 1.20,
@@ -193,12 +203,14 @@ fn check(class: SweepClass, lim: &Levels) -> Vec<(SweepScenario, ScenarioScore)>
         && ratio_ok(g.max_rmse_over_crb)
         && s.invented == 0;
     println!(
-        "{}: {} scenarios, {} fixes, detection {:.2} %, {} false, {} invented / {} silent, p95 {:.2} cm, max {:.2} cm, RMSE {:.2} cm, RMSE/CRB {:.2}; issue 8 goal {}",
+        "{}: {} scenarios, {} fixes, detection {:.2} %, {} false, {} false of {} checked triples, {} invented / {} silent, p95 {:.2} cm, max {:.2} cm, RMSE {:.2} cm, RMSE/CRB {:.2}; issue 8 goal {}",
         class.name(),
         s.scenarios,
         s.fixes,
         s.detection * 100.0,
         s.false_fixes,
+        s.false_triples,
+        s.checked_triples,
         s.invented,
         s.silent,
         s.p95_m * 100.0,
@@ -220,6 +232,12 @@ fn check(class: SweepClass, lim: &Levels) -> Vec<(SweepScenario, ScenarioScore)>
         s.false_fixes <= lim.max_false_fixes,
         "{} false fixes",
         s.false_fixes
+    );
+    assert!(
+        s.false_triples <= lim.max_false_triples,
+        "{} false triples of {} passing the check",
+        s.false_triples,
+        s.checked_triples
     );
     assert!(s.p95_m <= lim.max_p95_m, "p95 {} m", s.p95_m);
     assert!(s.max_m <= lim.max_max_m, "max {} m", s.max_m);

@@ -36,6 +36,8 @@ use super::config::{Bottom, Dropouts, Multipath, SignalLevel, SynthConfig, Synth
 use super::noise::ShipNoiseConfig;
 use super::propagation::LinearTrack;
 use super::{frames_for, CaptureSynth, PingTruth};
+use crate::preprocess::check::{TripleCheck, DEFAULT_TOLERANCE_M};
+use crate::preprocess::PreprocessConfigError;
 use crate::ranging::{crb, PingRecord, RangingCore, RangingError};
 use crate::rng::Rng;
 use crate::waveform::Waveform;
@@ -433,6 +435,8 @@ pub enum SweepError {
     Synth(SynthError),
     /// The ranging core refused its configuration.
     Ranging(RangingError),
+    /// The triple check refused the draw's array.
+    Check(PreprocessConfigError),
 }
 
 impl core::fmt::Display for SweepError {
@@ -440,6 +444,7 @@ impl core::fmt::Display for SweepError {
         match self {
             SweepError::Synth(e) => write!(f, "synthesizer: {e}"),
             SweepError::Ranging(e) => write!(f, "ranging core: {e}"),
+            SweepError::Check(e) => write!(f, "triple check: {e}"),
         }
     }
 }
@@ -466,6 +471,13 @@ pub struct ScenarioScore {
     pub silent: usize,
     /// The scenario's CRB, m (`INFINITY` when none is finite).
     pub crb_m: f64,
+    /// Emitted pings whose three ranges pass the eq. (1)–(3) check
+    /// (`preprocess::check::TripleCheck` at its default tolerance): the
+    /// triples a user's pipeline turns into fixes.
+    pub checked_triples: usize,
+    /// Of those, triples with a range more than [`FALSE_FIX_M`] off: wrong
+    /// fixes that reach geolocation.
+    pub false_triples: usize,
     /// Channel A's surface-echo delay behind the direct path on the first
     /// ping, s (`None` without a surface echo).
     pub surface_delay_s: Option<f64>,
@@ -547,13 +559,24 @@ pub fn run_scenario(sc: &SweepScenario, seconds: f64) -> Result<ScenarioScore, S
         invented: 0,
         silent: 0,
         crb_m,
+        checked_triples: 0,
+        false_triples: 0,
         surface_delay_s: first_a.and_then(|c| c.surface_delay_s),
         bottom_delay_s: first_a.and_then(|c| c.bottom_delay_s),
     };
+    let check = TripleCheck::new(&cfg.array, DEFAULT_TOLERANCE_M).map_err(SweepError::Check)?;
     for r in &recs {
         let Some(t) = truths.iter().find(|t| t.ping == r.ping) else {
             continue;
         };
+        if t.emitted && check.check_record(r).is_valid() {
+            s.checked_triples += 1;
+            let off = |ch: usize| {
+                r.channels[ch]
+                    .is_some_and(|a| (a.range_m - t.channels[ch].range_m).abs() > FALSE_FIX_M)
+            };
+            s.false_triples += usize::from((0..3).any(off));
+        }
         for (ch, arrival) in r.channels.iter().enumerate() {
             match (t.emitted, arrival) {
                 (true, Some(a)) => {
@@ -632,6 +655,10 @@ pub struct ClassSummary {
     pub invented: usize,
     /// Noise-only channel-windows.
     pub silent: usize,
+    /// Emitted pings whose triple passes the eq. (1)–(3) check.
+    pub checked_triples: usize,
+    /// Of those, with a range more than [`FALSE_FIX_M`] off.
+    pub false_triples: usize,
 }
 
 /// The 95th percentile of `abs` (sorted ascending, not empty): the
@@ -657,6 +684,8 @@ pub fn summarize<'a>(
         false_fixes: 0,
         invented: 0,
         silent: 0,
+        checked_triples: 0,
+        false_triples: 0,
     };
     let (mut expected, mut detected) = (0, 0);
     for (_, s) in rows {
@@ -675,6 +704,8 @@ pub fn summarize<'a>(
         out.false_fixes += s.false_fixes;
         out.invented += s.invented;
         out.silent += s.silent;
+        out.checked_triples += s.checked_triples;
+        out.false_triples += s.false_triples;
     }
     abs.sort_by(f64::total_cmp);
     out.fixes = abs.len();
@@ -777,6 +808,8 @@ mod tests {
                 invented: 0,
                 silent: 0,
                 crb_m,
+                checked_triples: 0,
+                false_triples: 0,
                 surface_delay_s: None,
                 bottom_delay_s: None,
             };
@@ -839,6 +872,8 @@ mod tests {
             invented: 0,
             silent: 3,
             crb_m,
+            checked_triples: 2,
+            false_triples: 1,
             surface_delay_s: None,
             bottom_delay_s: None,
         };
@@ -852,6 +887,7 @@ mod tests {
             (2, 5, 1, 6)
         );
         assert!((sum.detection - 5.0 / 7.0).abs() < 1e-12);
+        assert_eq!((sum.checked_triples, sum.false_triples), (4, 2));
         assert_eq!(sum.max_m, 0.9);
         assert_eq!(sum.p95_m, 0.9);
         // Only the first scenario has a finite bound: RMS of 1, 2, 3.
