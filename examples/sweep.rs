@@ -18,7 +18,7 @@
 //! `--seconds` (default 2 = 10 pings) sets each capture's length,
 //! `--threads` rayon's pool size (default: all cores), `--scores FILE`
 //! writes one CSV row per scenario (index, class, emitted and detected
-//! channel-pings, false and invented fixes, max error) to compare two
+//! channel-pings, false and invented fixes, max error, false triples) to compare two
 //! builds scenario by scenario.
 
 use std::io::Write;
@@ -344,26 +344,31 @@ fn main() {
 }
 
 /// Writes one CSV row per scenario of `rows` to `file`: index, class,
-/// channel-pings emitted and detected, false and invented fixes, max error.
+/// channel-pings emitted and detected, false and invented fixes, max error,
+/// triples passing the eq. (1)–(3) check with a range > 0.5 m off.
 fn write_scores(
     file: std::fs::File,
     rows: &[(SweepScenario, ScenarioScore)],
 ) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(file);
-    writeln!(f, "index,class,expected,detected,false,invented,max_cm")?;
+    writeln!(
+        f,
+        "index,class,expected,detected,false,invented,max_cm,false_triples"
+    )?;
     let mut sorted: Vec<_> = rows.iter().collect();
     sorted.sort_by_key(|r| r.0.index);
     for (sc, s) in sorted {
         writeln!(
             f,
-            "{},{},{},{},{},{},{:.2}",
+            "{},{},{},{},{},{},{:.2},{}",
             sc.index,
             sc.class.name(),
             s.expected,
             s.detected,
             s.false_fixes,
             s.invented,
-            s.max_abs_m() * 100.0
+            s.max_abs_m() * 100.0,
+            s.false_triples
         )?;
     }
     f.flush()
