@@ -271,17 +271,18 @@ struct Accepted {
     hypothesis: Hypothesis,
 }
 
-/// The two-path fit's longest echo delay, samples: `cap`, held for a tone
-/// to the longest at which the shape check rejects a keyed tone burst as
-/// long as the pair ([`burst_safe_delay`]). `cap` (`echo_delay_cap`) is
-/// the pulse's drive length, or `max_echo_delay_fraction` of its support
-/// where that is longer (a ringing pulse, whose tail an echo can overlap).
+/// The two-path fit's reach before [`held_delta`], samples: the pulse's
+/// drive length, or `max_echo_delay_fraction` of its support where that is
+/// longer (a ringing pulse, whose tail an echo can overlap).
 fn echo_delay_cap(config: &RangingConfig, model: &PulseModel) -> i64 {
     let of_support = config.detection.max_echo_delay_fraction * model.len_samples;
     let drive = config.waveform.duration_s * model.fs;
     (of_support.max(drive).floor() as i64).max(2)
 }
 
+/// The two-path fit's longest echo delay, samples: `cap`, held for a tone
+/// to the longest at which the shape check rejects a keyed tone burst as
+/// long as the pair ([`burst_safe_delay`]; a chirp keeps `cap`).
 fn held_delta(config: &RangingConfig, model: &PulseModel, cap: i64) -> i64 {
     if !model.tone {
         return cap;
