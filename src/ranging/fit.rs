@@ -45,8 +45,19 @@ use core::f64::consts::PI;
 /// ≈ 2 kHz, cavitation below a few hundred Hz), which is nearly orthogonal
 /// to the pulse.
 pub(crate) const TREND_TERMS: usize = 8;
-/// Most basis functions of one fit: two paths × (sin, cos) + the nuisance.
-pub(crate) const MAX_BASIS: usize = 4 + TREND_TERMS;
+/// Most paths of one fit: a direct path and up to two overlapping echoes
+/// (a surface echo a few samples behind it and a bottom echo inside or
+/// just after the pulse).
+pub(crate) const MAX_PATHS: usize = 3;
+/// Path columns of one fit: `MAX_PATHS` × (sin, cos).
+pub(crate) const PATH_COLS: usize = 2 * MAX_PATHS;
+/// Most basis functions of one fit: `MAX_PATHS` paths × (sin, cos) + the
+/// nuisance.
+pub(crate) const MAX_BASIS: usize = PATH_COLS + TREND_TERMS;
+/// Basis functions of the two-path fit (two paths × (sin, cos) + the
+/// nuisance): the fewest weighted samples a region needs, beyond them, to
+/// leave the two-path grid a residual.
+pub(crate) const TWO_PATH_BASIS: usize = 4 + TREND_TERMS;
 
 /// The nuisance basis at index `m` of a region of `len` samples: Legendre
 /// polynomials by their three-term recurrence.
@@ -596,11 +607,11 @@ impl NuisanceGram {
     /// of different columns, independent, overlap instead of forming one
     /// chain per column after another.
     #[inline(always)]
-    fn forward_columns<const N: usize>(
+    fn forward_columns<const N: usize, const M: usize>(
         &self,
-        c: &[[f64; TREND_TERMS]; 4],
-    ) -> [[f64; TREND_TERMS]; 4] {
-        let mut z = [[0.0f64; TREND_TERMS]; 4];
+        c: &[[f64; TREND_TERMS]; M],
+    ) -> [[f64; TREND_TERMS]; M] {
+        let mut z = [[0.0f64; TREND_TERMS]; M];
         for i in 0..TREND_TERMS {
             for k in 0..N {
                 let mut s = c[k][i];
@@ -632,9 +643,9 @@ impl NuisanceGram {
 /// path block `a` (lower triangle), the path–nuisance block `c[i][t]` and
 /// the paths' right-hand side.
 struct PathSums {
-    a: [[f64; 4]; 4],
-    c: [[f64; TREND_TERMS]; 4],
-    r: [f64; 4],
+    a: [[f64; PATH_COLS]; PATH_COLS],
+    c: [[f64; TREND_TERMS]; PATH_COLS],
+    r: [f64; PATH_COLS],
 }
 
 /// The path sums of `P` paths at `taus` over region indices `[lo, hi)`
@@ -655,12 +666,12 @@ fn path_sums<const P: usize>(
     /// same sample order as one pass over everything.
     const CHUNK: usize = 32;
     let mut s = PathSums {
-        a: [[0.0; 4]; 4],
-        c: [[0.0; TREND_TERMS]; 4],
-        r: [0.0; 4],
+        a: [[0.0; PATH_COLS]; PATH_COLS],
+        c: [[0.0; TREND_TERMS]; PATH_COLS],
+        r: [0.0; PATH_COLS],
     };
-    let mut walk = [EnvWalk::new(model), EnvWalk::new(model)];
-    let mut b = [[0.0f64; CHUNK]; 4];
+    let mut walk: [EnvWalk; MAX_PATHS] = core::array::from_fn(|_| EnvWalk::new(model));
+    let mut b = [[0.0f64; CHUNK]; PATH_COLS];
     let mut wy = [(0.0f64, 0.0f64); CHUNK];
     let mut t = [[0.0f64; TREND_TERMS]; CHUNK];
     let mut m = lo;
@@ -668,7 +679,7 @@ fn path_sums<const P: usize>(
         let mut n_got = 0;
         while m < hi && n_got < CHUNK {
             let n = reg.n0 + m as i64;
-            let mut bm = [0.0f64; 4];
+            let mut bm = [0.0f64; PATH_COLS];
             for p in 0..P {
                 let x = n as f64 - taus[p];
                 if model.tone {
@@ -784,9 +795,9 @@ fn one_tone_add(acc: &mut OneToneAcc, w: f64, y: f64, b0: f64, b1: f64, t: &[f64
 fn one_tone_sums(acc: OneToneAcc) -> PathSums {
     let (s, c) = acc;
     let mut out = PathSums {
-        a: [[0.0; 4]; 4],
-        c: [[0.0; TREND_TERMS]; 4],
-        r: [0.0; 4],
+        a: [[0.0; PATH_COLS]; PATH_COLS],
+        c: [[0.0; TREND_TERMS]; PATH_COLS],
+        r: [0.0; PATH_COLS],
     };
     out.r[0] = s[0];
     out.a[0][0] = s[1];
@@ -932,9 +943,9 @@ impl FixedPath<'_> {
     /// of path `1 − which`.
     fn own_into(&self, which: usize) -> PathSums {
         let mut out = PathSums {
-            a: [[0.0; 4]; 4],
-            c: [[0.0; TREND_TERMS]; 4],
-            r: [0.0; 4],
+            a: [[0.0; PATH_COLS]; PATH_COLS],
+            c: [[0.0; TREND_TERMS]; PATH_COLS],
+            r: [0.0; PATH_COLS],
         };
         let at = 2 * (1 - which);
         out.r[at] = self.own.r[0];
@@ -984,7 +995,9 @@ fn solve_schur(s: &PathSums, np: usize, nu: &NuisanceGram) -> Option<[f64; MAX_B
         1 => solve_schur_n::<1>(s, nu),
         2 => solve_schur_n::<2>(s, nu),
         3 => solve_schur_n::<3>(s, nu),
-        _ => solve_schur_n::<4>(s, nu),
+        4 => solve_schur_n::<4>(s, nu),
+        5 => solve_schur_n::<5>(s, nu),
+        _ => solve_schur_n::<6>(s, nu),
     }
 }
 
@@ -999,11 +1012,13 @@ fn solve_schur_n<const NP: usize>(s: &PathSums, nu: &NuisanceGram) -> Option<[f6
     }
     // `L⁻¹ c_i` of every path column, the columns in lockstep.
     let zc = match np {
-        0 => [[0.0f64; TREND_TERMS]; 4],
-        1 => nu.forward_columns::<1>(&s.c),
-        2 => nu.forward_columns::<2>(&s.c),
-        3 => nu.forward_columns::<3>(&s.c),
-        _ => nu.forward_columns::<4>(&s.c),
+        0 => [[0.0f64; TREND_TERMS]; PATH_COLS],
+        1 => nu.forward_columns::<1, PATH_COLS>(&s.c),
+        2 => nu.forward_columns::<2, PATH_COLS>(&s.c),
+        3 => nu.forward_columns::<3, PATH_COLS>(&s.c),
+        4 => nu.forward_columns::<4, PATH_COLS>(&s.c),
+        5 => nu.forward_columns::<5, PATH_COLS>(&s.c),
+        _ => nu.forward_columns::<6, PATH_COLS>(&s.c),
     };
     let dot = |a: &[f64; TREND_TERMS], b: &[f64; TREND_TERMS]| {
         let mut acc = 0.0;
@@ -1013,8 +1028,8 @@ fn solve_schur_n<const NP: usize>(s: &PathSums, nu: &NuisanceGram) -> Option<[f6
         acc
     };
     // Schur complement (lower triangle) and reduced right-hand side.
-    let mut sc = [[0.0f64; 4]; 4];
-    let mut rr = [0.0f64; 4];
+    let mut sc = [[0.0f64; PATH_COLS]; PATH_COLS];
+    let mut rr = [0.0f64; PATH_COLS];
     for i in 0..np {
         rr[i] = s.r[i] - dot(&zc[i], &nu.z);
         for j in 0..=i {
@@ -1023,7 +1038,7 @@ fn solve_schur_n<const NP: usize>(s: &PathSums, nu: &NuisanceGram) -> Option<[f6
     }
     let xp = cholesky_solve(&sc, &rr, np, scale)?;
     let mut x = [0.0f64; MAX_BASIS];
-    x[..4].copy_from_slice(&xp);
+    x[..PATH_COLS].copy_from_slice(&xp);
     let mut rest = nu.z;
     for t in 0..TREND_TERMS {
         for i in 0..np {
@@ -1045,10 +1060,10 @@ pub(crate) struct LsFit {
     /// Number of weighted samples minus parameters.
     pub dof: f64,
     /// Amplitude of each path.
-    pub amp: [f64; 2],
+    pub amp: [f64; MAX_PATHS],
     /// Start-referred carrier phase `φ` of each path: the path is
     /// `A·value_at(t − τ, φ)`.
-    pub phase: [f64; 2],
+    pub phase: [f64; MAX_PATHS],
     /// Parameter vector (paths' a, b, then nuisance).
     pub coef: [f64; MAX_BASIS],
 }
@@ -1058,8 +1073,8 @@ impl LsFit {
         rss: f64::INFINITY,
         path_energy: 0.0,
         dof: 0.0,
-        amp: [0.0; 2],
-        phase: [0.0; 2],
+        amp: [0.0; MAX_PATHS],
+        phase: [0.0; MAX_PATHS],
         coef: [0.0; MAX_BASIS],
     };
 }
@@ -1132,9 +1147,9 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
         return LsFit::FAILED;
     };
     let explained: f64 = (0..k).map(|i| x[i] * r[i]).sum();
-    let mut path_block = [[0.0f64; 4]; 4];
-    for i in 0..4 {
-        path_block[i].copy_from_slice(&g[i][..4]);
+    let mut path_block = [[0.0f64; PATH_COLS]; PATH_COLS];
+    for i in 0..PATH_COLS {
+        path_block[i].copy_from_slice(&g[i][..PATH_COLS]);
     }
     finish(model, reg, taus, &x, explained, &path_block, yy, wsum, k)
 }
@@ -1144,7 +1159,7 @@ pub(crate) fn lsq(model: &PulseModel, reg: &Region, taus: &[f64], trend: bool) -
 /// the path sums run over the paths' support only. Without `AMPS` the
 /// paths' amplitudes and phases are left 0 ([`with_amplitudes`] adds them).
 fn lsq_nuisance<const AMPS: bool>(model: &PulseModel, reg: &Region, taus: &[f64]) -> LsFit {
-    let paths = taus.len().min(2);
+    let paths = taus.len().min(MAX_PATHS);
     let nu = reg.nuisance();
     if nu.wsum == 0.0 {
         return LsFit::FAILED;
@@ -1154,7 +1169,8 @@ fn lsq_nuisance<const AMPS: bool>(model: &PulseModel, reg: &Region, taus: &[f64]
         0 => path_sums::<0>(model, reg, taus, lo, hi),
         1 if model.tone => one_tone_path_sums(model, reg, taus[0], lo, hi),
         1 => path_sums::<1>(model, reg, taus, lo, hi),
-        _ => path_sums::<2>(model, reg, taus, lo, hi),
+        2 => path_sums::<2>(model, reg, taus, lo, hi),
+        _ => path_sums::<3>(model, reg, taus, lo, hi),
     };
     fit_from_sums::<AMPS>(model, reg, taus, &s, nu)
 }
@@ -1186,7 +1202,7 @@ fn fit_from_sums<const AMPS: bool>(
     s: &PathSums,
     nu: &NuisanceGram,
 ) -> LsFit {
-    let paths = taus.len().min(2);
+    let paths = taus.len().min(MAX_PATHS);
     let np = 2 * paths;
     let Some(x) = solve_schur(s, np, nu) else {
         return LsFit::FAILED;
@@ -1217,7 +1233,7 @@ fn finish(
     taus: &[f64],
     x: &[f64; MAX_BASIS],
     explained: f64,
-    g: &[[f64; 4]; 4],
+    g: &[[f64; PATH_COLS]; PATH_COLS],
     yy: f64,
     wsum: f64,
     k: usize,
@@ -1236,12 +1252,12 @@ fn finish_rss(
     taus: &[f64],
     x: &[f64; MAX_BASIS],
     explained: f64,
-    g: &[[f64; 4]; 4],
+    g: &[[f64; PATH_COLS]; PATH_COLS],
     yy: f64,
     wsum: f64,
     k: usize,
 ) -> LsFit {
-    let paths = taus.len().min(2);
+    let paths = taus.len().min(MAX_PATHS);
     let np = 2 * paths;
     let mut path_energy = 0.0;
     for i in 0..np {
@@ -1254,8 +1270,8 @@ fn finish_rss(
         rss: (yy - explained).max(0.0),
         path_energy: path_energy.max(0.0),
         dof: (wsum - k as f64).max(1.0),
-        amp: [0.0; 2],
-        phase: [0.0; 2],
+        amp: [0.0; MAX_PATHS],
+        phase: [0.0; MAX_PATHS],
         coef: *x,
     }
 }
@@ -1268,9 +1284,9 @@ fn with_amplitudes(model: &PulseModel, reg: &Region, taus: &[f64], fit: LsFit) -
         return fit;
     }
     let x = &fit.coef;
-    let paths = taus.len().min(2);
-    let mut amp = [0.0; 2];
-    let mut phase = [0.0; 2];
+    let paths = taus.len().min(MAX_PATHS);
+    let mut amp = [0.0; MAX_PATHS];
+    let mut phase = [0.0; MAX_PATHS];
     for p in 0..paths {
         let (a, bb) = (x[2 * p], x[2 * p + 1]);
         amp[p] = a.hypot(bb);
@@ -1508,7 +1524,7 @@ impl GridNuisance {
         let mut c = [[0.0f64; TREND_TERMS]; 4];
         c[0].copy_from_slice(&p[5..5 + TREND_TERMS]);
         c[1].copy_from_slice(&p[5 + TREND_TERMS..5 + 2 * TREND_TERMS]);
-        let [zu, zv, _, _] = self.nu.forward_columns::<2>(&c);
+        let [zu, zv, _, _] = self.nu.forward_columns::<2, 4>(&c);
         let z = &self.nu.z;
         let dot = |a: &[f64; TREND_TERMS], b: &[f64; TREND_TERMS]| {
             let mut acc = 0.0;
@@ -2128,9 +2144,9 @@ mod tests {
             return LsFit::FAILED;
         };
         let explained: f64 = (0..k).map(|i| x[i] * r[i]).sum();
-        let mut path_block = [[0.0f64; 4]; 4];
-        for i in 0..4 {
-            path_block[i].copy_from_slice(&g[i][..4]);
+        let mut path_block = [[0.0f64; PATH_COLS]; PATH_COLS];
+        for i in 0..PATH_COLS {
+            path_block[i].copy_from_slice(&g[i][..PATH_COLS]);
         }
         finish(model, reg, taus, &x, explained, &path_block, yy, wsum, k)
     }
@@ -2258,11 +2274,15 @@ mod tests {
                 let cn: Vec<f64> = (0..len).map(|m| (model.omega * m as f64).cos()).collect();
                 let tab: Vec<[f64; TREND_TERMS]> = (0..len).map(|m| trend(m, len)).collect();
                 let reg = Region::new(&y, &w, 0.0, &sn, &cn).with_trend(&tab);
-                let cases: [&[f64]; 5] = [
+                let t3 = t1 + 0.8 * ds as f64;
+                let cases: [&[f64]; 7] = [
                     &[t1],
                     &[t1 + 0.37],
                     &[t1, t2],
                     &[t1 - 0.6, t2 + 0.2],
+                    // Three paths (`MAX_PATHS`).
+                    &[t1, t2, t3],
+                    &[t1 + 0.2, t1 + 3.4, t3 - 0.3],
                     // A path wholly outside the region: singular, both fail.
                     &[len as f64 + 5.0],
                 ];
@@ -2346,17 +2366,17 @@ mod tests {
         let nu = reg.nuisance();
         assert!(nu.pivot_min > 0.0);
         for _ in 0..20 {
-            let mut c = [[0.0f64; TREND_TERMS]; 4];
+            let mut c = [[0.0f64; TREND_TERMS]; PATH_COLS];
             for col in c.iter_mut() {
                 for v in col.iter_mut() {
                     *v = 10.0 * rng.gaussian();
                 }
             }
             let bits = |z: &[f64; TREND_TERMS]| z.map(f64::to_bits);
-            let z4 = nu.forward_columns::<4>(&c);
-            let z2 = nu.forward_columns::<2>(&c);
-            for k in 0..4 {
-                assert_eq!(bits(&z4[k]), bits(&nu.forward(&c[k])));
+            let z6 = nu.forward_columns::<PATH_COLS, PATH_COLS>(&c);
+            let z2 = nu.forward_columns::<2, PATH_COLS>(&c);
+            for k in 0..PATH_COLS {
+                assert_eq!(bits(&z6[k]), bits(&nu.forward(&c[k])));
                 let two = if k < 2 {
                     nu.forward(&c[k])
                 } else {

@@ -69,7 +69,7 @@
 
 use super::fit::{
     lag_products, lsq, refine, start_sums, trend, GridNuisance, LsFit, PulseModel, Region,
-    StartSums, MAX_BASIS, TREND_TERMS,
+    StartSums, TREND_TERMS, TWO_PATH_BASIS,
 };
 use super::record::{ArrivalQuality, PingRecord, CHANNELS};
 use crate::waveform::{Envelope, Waveform};
@@ -658,7 +658,7 @@ fn two_path_grid(
     let Some(mut nuisance) = nuisance else {
         return FAIL;
     };
-    if wsum < (MAX_BASIS + 1) as f64 {
+    if wsum < (TWO_PATH_BASIS + 1) as f64 {
         return FAIL;
     }
     s.starts.clear();

@@ -3,7 +3,9 @@
 
 use super::rules::{min_echo_delay_samples, GRID_TIE};
 use super::Decider;
-use crate::ranging::fit::{lag_products, start_sums, trend, GridNuisance, MAX_BASIS, TREND_TERMS};
+use crate::ranging::fit::{
+    lag_products, start_sums, trend, GridNuisance, TREND_TERMS, TWO_PATH_BASIS,
+};
 
 /// Sums per integer path start of the two-path grid: `Σu²`, `Σuv`, `Σv²`,
 /// `Σuy`, `Σvy`, then `Σu·T_k`, `Σv·T_k` of the nuisance terms.
@@ -61,7 +63,7 @@ impl Decider {
             hi_r - lo1 + 1,
             self.s.grid_sums.capacity()
         );
-        if len < MAX_BASIS + 1
+        if len < TWO_PATH_BASIS + 1
             || hi1 < lo1
             || (hi_r - lo1 + 1) as usize > self.s.grid_sums.capacity()
         {
@@ -91,7 +93,7 @@ impl Decider {
         // (`fit::UnitGram`: the same sums, so the same bits).
         let unit = (!tab.is_empty()).then_some(&self.s.unit_gram);
         let (nuisance, wsum) = GridNuisance::of_samples(y, w, &trend_at, unit);
-        if wsum < (MAX_BASIS + 1) as f64 {
+        if wsum < (TWO_PATH_BASIS + 1) as f64 {
             return FAIL;
         }
         let Some(mut nuisance) = nuisance else {
@@ -296,7 +298,7 @@ mod tests {
             hi_r - lo1 + 1,
             dec.s.grid_sums.capacity()
         );
-        if len < MAX_BASIS + 1
+        if len < TWO_PATH_BASIS + 1
             || hi1 < lo1
             || (hi_r - lo1 + 1) as usize > dec.s.grid_sums.capacity()
         {
@@ -337,7 +339,7 @@ mod tests {
                 }
             }
         }
-        if wsum < (MAX_BASIS + 1) as f64 {
+        if wsum < (TWO_PATH_BASIS + 1) as f64 {
             return FAIL;
         }
         let Some(mut nuisance) = GridNuisance::new(&tt, &ty, yy) else {
