@@ -21,6 +21,13 @@ enum Event {
     Pulse { snr_db: f64 },
     /// The pulse and an echo of gain `gain` `delay` samples later.
     Echo { snr_db: f64, gain: f64, delay: f64 },
+    /// The pulse, an inverted surface echo (`surface` = (gain, delay in
+    /// samples)) and a bottom echo (`bottom`, the same).
+    TwoEchoes {
+        snr_db: f64,
+        surface: (f64, f64),
+        bottom: (f64, f64),
+    },
     /// A keyed 10 kHz burst of `len_s` (not the pulse's 1 ms).
     Burst { len_s: f64, snr_db: f64 },
     /// A snapping-shrimp click's in-band part: peak `peak_fs`, 50 µs
@@ -91,6 +98,15 @@ fn render(event: Event, wf: &Waveform, t0: f64, seed: u64) -> Vec<f32> {
         } => {
             pulse(&mut y, t0, amplitude(snr_db), wf);
             pulse(&mut y, t0 + delay, gain * amplitude(snr_db), wf);
+        }
+        Event::TwoEchoes {
+            snr_db,
+            surface,
+            bottom,
+        } => {
+            pulse(&mut y, t0, amplitude(snr_db), wf);
+            pulse(&mut y, t0 + surface.1, surface.0 * amplitude(snr_db), wf);
+            pulse(&mut y, t0 + bottom.1, bottom.0 * amplitude(snr_db), wf);
         }
         Event::Burst { len_s, snr_db } => pulse(
             &mut y,
@@ -697,4 +713,115 @@ fn a_keyed_burst_as_long_as_the_longest_pair_is_no_arrival() {
     }
     assert!(found_held.is_empty(), "{found_held:?}");
     assert!(found_let_out >= 5, "{found_let_out} of 6");
+}
+
+/// Decides `event` on `seeds` noise seeds, the third path on or off:
+/// the errors (m) and the deciding hypotheses.
+fn three_path_runs(
+    config: &RangingConfig,
+    event: Event,
+    seeds: core::ops::RangeInclusive<u64>,
+    third: bool,
+) -> Vec<(u64, Option<f64>, Option<Hypothesis>)> {
+    let w = window_for(config, 1);
+    let t0 = w.n0 as f64 + START;
+    let truth_m = 1500.0 * (t0 / FS - w.emission_s);
+    let coarse = Coarse::new(
+        &config.waveform,
+        config.sample_rate_hz,
+        config.detection.detector,
+    );
+    let mut d = Decider::new(config, &coarse);
+    d.p.three_path = third;
+    seeds
+        .map(|seed| {
+            let raw = render(event, &config.waveform, t0, seed);
+            let (got, trace) = decide_with(&mut d, &coarse, config, &raw);
+            (seed, got.map(|a| a.range_m - truth_m), trace.decided_by)
+        })
+        .collect()
+}
+
+#[test]
+fn a_direct_path_with_a_surface_and_a_bottom_echo_is_found_by_three_paths() {
+    // The direct path, its inverted surface echo (×−0.95 / −0.85) a few
+    // samples behind and a bottom echo (×+0.4 / +0.6) inside the 40-sample
+    // pulse (raised-cosine edges / rectangular): the pair's residual (or
+    // its trail guard) keeps the bottom echo's energy and no single path
+    // fits the sum, so the pair alone finds nothing on any of 6 seeds
+    // (measured 0/6 and 0/6); the third path finds every one (measured
+    // within 1.2 cm and 2.2 cm). (Tried and left out: the bottom echo
+    // just after the pulse, ×0.55 at 41 samples, and a weaker surface echo,
+    // ×−0.8 at 2.7: the pair alone decides those, 6–11 cm late and within
+    // 4 cm, the same with or without the third path.)
+    let cosine = Waveform::default().with_ramps(100e-6);
+    let rect = Waveform::default();
+    let mut report = vec![];
+    for (wf, surface, bottom) in [
+        (cosine, (-0.95, 3.6), (0.4, 31.2)),
+        (rect, (-0.85, 4.4), (0.6, 36.0)),
+    ] {
+        let config = RangingConfig {
+            waveform: wf,
+            ..RangingConfig::default()
+        };
+        let event = Event::TwoEchoes {
+            snr_db: 20.0,
+            surface,
+            bottom,
+        };
+        let on = three_path_runs(&config, event, 1..=6, true);
+        let rect = wf.envelope == rect.envelope;
+        let off = three_path_runs(&config, event, 1..=6, false);
+        let good = |runs: &[(u64, Option<f64>, Option<Hypothesis>)]| {
+            runs.iter()
+                .filter(|r| r.1.is_some_and(|e| e.abs() <= 0.03))
+                .count()
+        };
+        report.push((rect, surface, bottom, good(&on), good(&off), on, off));
+    }
+    for r in &report {
+        eprintln!(
+            "{:?} {:?} {:?} on {} off {}\n  {:?}\n  {:?}",
+            r.0, r.1, r.2, r.3, r.4, r.5, r.6
+        );
+    }
+    for (_, _, _, on, off, ..) in &report {
+        assert!(*on >= 5 && *off <= 1, "{report:#?}");
+    }
+}
+
+#[test]
+fn the_third_path_does_not_accept_clicks_bursts_or_noise() {
+    // The extra freedom of a third path must not fit what the pair
+    // rejects: keyed bursts shorter and longer than the pulse, strong
+    // clicks, noise. The third path on, 6 seeds each.
+    let config = RangingConfig {
+        waveform: Waveform::default().with_ramps(100e-6),
+        ..RangingConfig::default()
+    };
+    let mut accepted = vec![];
+    for event in [
+        Event::Noise,
+        Event::Burst {
+            len_s: 0.4e-3,
+            snr_db: 20.0,
+        },
+        Event::Burst {
+            len_s: 2e-3,
+            snr_db: 20.0,
+        },
+        Event::Burst {
+            len_s: 5e-3,
+            snr_db: 20.0,
+        },
+        Event::Click { peak_fs: 0.5 },
+    ] {
+        for run in three_path_runs(&config, event, 1..=6, true) {
+            if run.1.is_some() {
+                accepted.push((event, run));
+            }
+        }
+    }
+    assert!(accepted.is_empty(), "{accepted:#?}");
 }

@@ -373,6 +373,8 @@ impl Decider {
             return Err(self.miss(Rule::NotFinite));
         }
         let (r1, r2) = (best.0, best.1);
+        // (The grid's whole region: a third path's search, `third_path`.)
+        let b_grid = b;
         // Refine and check on the region the two paths actually cover, so
         // that a later (bottom) echo beyond them is not counted against them.
         let b = b.min(
@@ -499,6 +501,21 @@ impl Decider {
                 weak_pair: !strong,
             },
         ) {
+            // A second echo (a bottom echo inside or just after the
+            // pulse, behind a surface echo a few samples late) leaves a
+            // pair's residual or trail guard above the noise: a strong
+            // pair found by a search tries a third path.
+            if self.p.three_path
+                && matches!(rule, Rule::Residual | Rule::Guards)
+                && strong
+                && !clipped
+                && versus.is_none()
+                && matches!(mode, Mode::Search)
+            {
+                if let Some(acc) = self.third_path(base, a, b_grid, tau, r2, sigma2, mode) {
+                    return Ok(acc);
+                }
+            }
             return Err(self.miss(rule));
         }
         if !self.strong_enough(fit.amp[0].min(eff), sigma2, mode) {
@@ -509,6 +526,115 @@ impl Decider {
             tau: (base + a as i64) as f64 + tau,
             fit,
             clipped,
+            marginal: true,
+            hypothesis: Hypothesis::DirectAndEcho,
+        })
+    }
+
+    /// A direct path at `tau`, an echo at `t2` (relative to `a`, as the
+    /// pair's fit left them) and a third path later than the direct one,
+    /// fitted on `[a, b_grid)` (the pair's grid region, inside the loaded
+    /// buffers: `Spans::fits`). The third path's integer start is searched
+    /// over every sample from `min_echo_delay_samples` after the direct
+    /// start to `max_delta` after it (the pair's burst-safe echo cap:
+    /// a third path no later than the pair's echo fits no longer keyed
+    /// burst than the pair's grid already allows) whose pulse and trail
+    /// guard still fit the region; then each start is refined within ±1
+    /// sample, the others held, twice over. Accepted only if adding the
+    /// third path drops the residual by `THIRD_PATH_LR_MARGIN` σ² and the
+    /// three paths, on the region they cover, pass every rule of the
+    /// shape check and the evidence rule; the arrival is the direct start.
+    #[allow(clippy::too_many_arguments)]
+    fn third_path(
+        &mut self,
+        base: i64,
+        a: usize,
+        b_grid: usize,
+        tau: f64,
+        t2: f64,
+        sigma2: f64,
+        mode: Mode,
+    ) -> Option<Accepted> {
+        let model = &self.pulse.model;
+        let d = min_echo_delay_samples(model.fs);
+        let (ds, trail) = (self.pulse.ds, self.p.trail_g);
+        let len = b_grid.checked_sub(a)? as i64;
+        let lo3 = (tau + d).ceil() as i64;
+        let hi3 =
+            (tau.floor() as i64 + self.pulse.max_delta).min(len - ds - trail - TWO_PATH_CUT_SLACK);
+        if hi3 < lo3 || !region_holds_a_residual(len as usize, 3) {
+            return None;
+        }
+        self.s.prepare_trend(b_grid - a);
+        let reg = self.s.sub_region(a, b_grid);
+        let pair = lsq(model, &reg, &[tau, t2], true);
+        if !pair.rss.is_finite() {
+            return None;
+        }
+        let mut best = (f64::INFINITY, lo3);
+        for t3 in lo3..=hi3 {
+            if (t3 as f64 - t2).abs() < d {
+                continue;
+            }
+            let f = lsq(model, &reg, &[tau, t2, t3 as f64], true);
+            if f.rss < best.0 {
+                best = (f.rss, t3);
+            }
+        }
+        if !third_path_beats_pair(best.0, pair.rss, sigma2) {
+            return None;
+        }
+        // Each start within ±1 sample, the others held (the direct path
+        // kept `d` before both echoes, the echoes `d` apart and after it).
+        let mut t = [tau, t2, best.1 as f64];
+        for _ in 0..THIRD_PATH_REFINE_ROUNDS {
+            for k in 0..3 {
+                let (mut lo, mut hi) = (t[k] - 1.0, t[k] + 1.0);
+                if k == 0 {
+                    hi = hi.min(t[1].min(t[2]) - d);
+                } else {
+                    lo = lo.max(t[0] + d);
+                }
+                lo = lo.max(0.0);
+                if hi < lo {
+                    continue;
+                }
+                t[k] = argmin_on_grid(lo, hi, |x| {
+                    let mut q = t;
+                    q[k] = x;
+                    lsq(model, &reg, &q, true).rss
+                });
+            }
+        }
+        // The region the three paths cover (a later echo beyond them not
+        // counted against them), as the pair's cut.
+        let last = t[1].max(t[2]);
+        let b = b_grid.min(
+            a + last.ceil().max(0.0) as usize
+                + ds as usize
+                + trail as usize
+                + TWO_PATH_CUT_SLACK as usize,
+        );
+        self.s.prepare_trend(b - a);
+        let reg = self.s.sub_region(a, b);
+        let fit = lsq(&self.pulse.model, &reg, &t, true);
+        if let Err(rule) = self.check(a, b, &t, &fit, sigma2, CheckAs::default()) {
+            self.s.trace.reject(rule);
+            return None;
+        }
+        if !nearer_echo_inverted(&t, &fit.phase) {
+            self.s.trace.reject(Rule::Residual);
+            return None;
+        }
+        let eff = self.effective_amp(&fit);
+        if !self.strong_enough(fit.amp[0].min(eff), sigma2, mode) {
+            self.s.trace.reject(Rule::Evidence);
+            return None;
+        }
+        Some(Accepted {
+            tau: (base + a as i64) as f64 + t[0],
+            fit,
+            clipped: false,
             marginal: true,
             hypothesis: Hypothesis::DirectAndEcho,
         })
@@ -563,4 +689,28 @@ impl Decider {
         out.phase[0] = wrap_pi(fit.phase[0] + self.pulse.model.omega * (mean - tau));
         (mean, out)
     }
+}
+
+/// The `x` in `[lo, hi]` of least `f`: a grid of `1/THIRD_PATH_GRID` sample
+/// steps, then one of a `THIRD_PATH_GRID`-th of that around its best; the
+/// middle of a run of tied points (a rectangular tone's residual is flat
+/// between sample crossings: the unbiased choice, as `fit::refine`'s).
+fn argmin_on_grid(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let grid = |lo: f64, hi: f64, n: usize| {
+        let step = (hi - lo) / n as f64;
+        let (mut best, mut first, mut last) = (f64::INFINITY, lo, lo);
+        for i in 0..=n {
+            let x = lo + step * i as f64;
+            let v = f(x);
+            if v < best {
+                (best, first, last) = (v, x, x);
+            } else if v == best && last + step * 1.5 > x {
+                last = x;
+            }
+        }
+        (0.5 * (first + last), step)
+    };
+    let n = ((hi - lo) * THIRD_PATH_GRID as f64).ceil().max(1.0) as usize;
+    let (x, step) = grid(lo, hi, n);
+    grid((x - step).max(lo), (x + step).min(hi), 2 * THIRD_PATH_GRID).0
 }

@@ -148,6 +148,10 @@ pub(crate) struct DecideParams {
     outlier_k: f64,
     marginal_db: f32,
     two_path: bool,
+    /// A strong pair the shape check rejects tries a third path
+    /// (`Decider::third_path`); always on outside the tests, which turn
+    /// it off to show what the pair alone decides.
+    three_path: bool,
     /// Least SNR (linear, `A²/2σ²` of the direct path) of an accepted
     /// two-path fit.
     two_path_min_snr: f64,
@@ -338,6 +342,7 @@ impl Decider {
                 outlier_k: d.outlier_sigmas as f64,
                 marginal_db: d.marginal_snr_db,
                 two_path: d.two_path,
+                three_path: true,
                 two_path_min_snr: two_path_min_snr(
                     d.two_path_min_snr_db,
                     config.waveform.duration_s * fs,

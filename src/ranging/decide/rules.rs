@@ -137,6 +137,55 @@ const _: () = assert!(0.382 * crate::ranging::fit::REFINE_MAX_WIDTH_SAMPLES < BR
 /// 9.4e-10, ≈ 3e-7 over the few hundred delay pairs the grid tries.
 pub(super) const LR_MARGIN: f64 = 48.0;
 
+/// Least drop in residual, in units of σ², for which a third path is
+/// added to a strong pair that failed the shape check: the same margin
+/// as `LR_MARGIN`. Under a true pair the third path's drop is a χ² of its
+/// complex amplitude (2 degrees of freedom) maximised over its start;
+/// counting the start and the re-refined starts of the others as two
+/// more, it exceeds 48 σ² with probability 9.4e-10, ≈ 4e-7 over the at
+/// most a few hundred integer starts searched (`max_delta`).
+pub(super) const THIRD_PATH_LR_MARGIN: f64 = LR_MARGIN;
+
+/// Rule "a third path beats the pair": on the same samples the three-path
+/// residual is below the pair's by `THIRD_PATH_LR_MARGIN` σ².
+pub(super) fn third_path_beats_pair(three_rss: f64, pair_rss: f64, sigma2: f64) -> bool {
+    three_rss < pair_rss - THIRD_PATH_LR_MARGIN * sigma2
+}
+
+/// Rule "the nearer echo is the surface's": of a direct path and two
+/// echoes (starts `taus`, start-referred phases `phase`, the direct
+/// path's first), the echo nearer the direct path is inverted,
+/// `cos(φ_k − φ_0) < 0`. The three-path model is for a direct path, a
+/// surface echo a few samples behind it and a bottom echo inside or just
+/// after the pulse; the sea surface is a pressure-release boundary whose
+/// coherent reflection coefficient has a negative real part (−1 when flat;
+/// roughness scales it by `exp(−2k²h²sin²θ)` but keeps its sign), so its
+/// echo's phase is the direct path's + π. An "echo" a couple of samples
+/// behind the direct path and in phase with it (the two cancelling into
+/// a click's transients) is no surface echo: sweep seed 1 index 1958, a
+/// click fitted 46 m before the pulse. (A hydrophone nearer the bottom
+/// than the surface hears the bottom echo first: that geometry is left to
+/// the pair's model.)
+pub(super) fn nearer_echo_inverted(taus: &[f64], phase: &[f64]) -> bool {
+    if taus.len() < 3 || phase.len() < 3 {
+        return false;
+    }
+    let k = if taus[1] <= taus[2] { 1 } else { 2 };
+    (phase[k] - phase[0]).cos() < 0.0
+}
+
+/// Coordinate rounds of the three-path refinement (each start within ±1
+/// sample, the others held): the second settles the starts the first
+/// moved together (a direct path and an echo that overlap); not a
+/// threshold, a search effort.
+pub(super) const THIRD_PATH_REFINE_ROUNDS: usize = 2;
+
+/// Grid points per sample of the three-path refinement's first pass (the
+/// second refines the best by the same factor, to 1/64 sample: 0.24 mm
+/// at 96 kHz, 0.15 mm at 160 kHz, far below the range's CRB): a search
+/// resolution, not a threshold.
+pub(super) const THIRD_PATH_GRID: usize = 8;
+
 /// Share of the detection threshold a fit found by a search must explain
 /// on its own: the coarse peak that raised the candidate carried the
 /// threshold, and a pulse whose fit explains half of it (−3 dB) still
