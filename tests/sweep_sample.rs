@@ -74,19 +74,19 @@ const OPEN: Levels = Levels {
     max_max_m: 0.205,
     max_rmse_over_crb: 1.30,
 };
-/// Shallow water. Measured: detection 92.40 % (92.17 % before session 9's
-/// earlier-onset threshold, 92.49 % before session 7's later-path rule),
-/// 0 false, p95 9.87 cm (9.68 before session 9), max 44.72 cm, RMSE/CRB
-/// 1.78 (99.7 % and p95 8.67 cm on the 24 draws whose echo delays lie in
-/// the stated ranges, `examples/sweep.rs`; 99.5 % and 8.16 cm
-/// before session 9).
+/// Shallow water. Measured: detection 99.52 % (92.82 % before session
+/// 13's third path, `Decider::third_path`: a bottom echo inside the pulse
+/// behind a surface echo a few samples late), 0 false, p95 8.92 cm (9.32
+/// before), max 44.72 cm, RMSE/CRB 1.72 (1.74 before; 100 % on the 24
+/// draws whose echo delays lie in the stated ranges, asserted at
+/// the goal below).
 const SHALLOW: Levels = Levels {
-    min_detection: 0.904,
+    min_detection: 0.975,
     max_false_fixes: 3,
     max_false_triples: 3,
-    max_p95_m: 0.121,
+    max_p95_m: 0.1115,
     max_max_m: 0.60,
-    max_rmse_over_crb: 2.29,
+    max_rmse_over_crb: 2.15,
 };
 /// Overhead. Measured: detection 99.40 %, 1 false, p95 5.90 cm, max
 /// 54.9 cm, RMSE/CRB 1.44 (session 9: the earlier-onset threshold at the

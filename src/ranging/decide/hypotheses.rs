@@ -623,7 +623,7 @@ impl Decider {
             return None;
         }
         if !nearer_echo_inverted(&t, &fit.phase) {
-            self.s.trace.reject(Rule::Residual);
+            self.s.trace.reject(Rule::EchoNotInverted);
             return None;
         }
         let eff = self.effective_amp(&fit);

@@ -627,11 +627,14 @@ pub(crate) enum Rule {
     OutsideWindow,
     /// Every noise segment clipped: no trustworthy shape check.
     NoiseClipped,
+    /// A three-path fit whose echo nearer the direct path is not inverted
+    /// (`nearer_echo_inverted`).
+    EchoNotInverted,
 }
 
 impl Rule {
     /// Number of rules.
-    pub const COUNT: usize = Rule::NoiseClipped as usize + 1;
+    pub const COUNT: usize = Rule::EchoNotInverted as usize + 1;
 }
 
 /// The hypothesis that decided an arrival.
