@@ -778,6 +778,12 @@ fn a_direct_path_with_a_surface_and_a_bottom_echo_is_found_by_three_paths() {
                 .filter(|r| r.1.is_some_and(|e| e.abs() <= 0.03))
                 .count()
         };
+        // Found by the three paths themselves, not by a pair or an onset.
+        let by_three = on
+            .iter()
+            .filter(|r| r.2 == Some(Hypothesis::DirectAndTwoEchoes))
+            .count();
+        assert!(by_three >= 5, "{on:?}");
         report.push((rect, surface, bottom, good(&on), good(&off), on, off));
     }
     for r in &report {

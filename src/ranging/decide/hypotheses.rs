@@ -636,7 +636,7 @@ impl Decider {
             fit,
             clipped: false,
             marginal: true,
-            hypothesis: Hypothesis::DirectAndEcho,
+            hypothesis: Hypothesis::DirectAndTwoEchoes,
         })
     }
 

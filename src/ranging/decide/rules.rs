@@ -644,6 +644,9 @@ pub(crate) enum Hypothesis {
     OnePath,
     /// A direct path and one overlapping echo.
     DirectAndEcho,
+    /// A direct path, an inverted surface echo and a later echo
+    /// (`Decider::third_path`).
+    DirectAndTwoEchoes,
     /// An onset of carrier energy before the accepted candidate (a direct
     /// path its echo nearly cancels).
     EarlierOnset,
