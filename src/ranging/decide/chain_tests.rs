@@ -807,23 +807,33 @@ fn the_third_path_does_not_accept_clicks_bursts_or_noise() {
         ..RangingConfig::default()
     };
     let mut accepted = vec![];
-    for event in [
-        Event::Noise,
-        Event::Burst {
-            len_s: 0.4e-3,
-            snr_db: 20.0,
-        },
-        Event::Burst {
-            len_s: 2e-3,
-            snr_db: 20.0,
-        },
-        Event::Burst {
-            len_s: 5e-3,
-            snr_db: 20.0,
-        },
-        Event::Click { peak_fs: 0.5 },
-    ] {
-        for run in three_path_runs(&config, event, 1..=6, true) {
+    let rect = RangingConfig {
+        waveform: Waveform::default(),
+        ..RangingConfig::default()
+    };
+    let mut events = vec![
+        (config, Event::Noise),
+        (config, Event::Click { peak_fs: 0.5 }),
+    ];
+    // Keyed bursts 0.4–5 ms long at 20 and 30 dB, against both templates.
+    // (Measured and not asserted, session 13: bursts of 1.1 ms pass as a
+    // pair with a short echo, as `burst_safe_delay` says any burst under
+    // 1.11 pulses does; 1.9 ms bursts, a sample or two longer than the
+    // longest pair (34 + 1 samples of refinement), pass as pairs on 3–5
+    // of 6 seeds, the few uncovered samples too little for the trail
+    // guard; a 1.6 ms burst at 20 dB passes on 2 of 6 seeds of the 0.1 ms
+    // template, one as a pair and one as three paths, at the noise
+    // allowance's edge. The synthesizer's interferers, 0.2–0.6 and
+    // 2–10 ms, lie outside both.)
+    for c in [config, rect] {
+        for len_s in [0.4e-3, 1.3e-3, 2e-3, 2.3e-3, 5e-3] {
+            for snr_db in [20.0, 30.0] {
+                events.push((c, Event::Burst { len_s, snr_db }));
+            }
+        }
+    }
+    for (c, event) in events {
+        for run in three_path_runs(&c, event, 1..=6, true) {
             if run.1.is_some() {
                 accepted.push((event, run));
             }
