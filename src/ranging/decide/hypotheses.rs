@@ -1,6 +1,7 @@
 //! The hypotheses a candidate is fitted under: one path (the pulse), then a
-//! direct path plus one overlapping echo; each kept only if the shape
-//! check and the evidence rules pass.
+//! direct path plus one overlapping echo, then (a strong pair the shape
+//! check rejects) a direct path plus two echoes; each kept only if the
+//! shape check and the evidence rules pass.
 
 use super::check::CheckAs;
 use super::rules::*;

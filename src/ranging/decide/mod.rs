@@ -13,8 +13,10 @@
 //!    mean, in time order (inside a track gate: only the gate's highest).
 //! 3. **Hypotheses** (`hypotheses.rs`, `grid.rs`): each candidate is
 //!    fitted as one path, then if needed as a direct path plus one
-//!    overlapping echo (the joint integer grid, then refinement). Noise
-//!    and clicks are the hypotheses the rules reject.
+//!    overlapping echo (the joint integer grid, then refinement), and a
+//!    strong pair the shape check rejects as a direct path plus two
+//!    echoes (`Decider::third_path`). Noise and clicks are the hypotheses
+//!    the rules reject.
 //! 4. **Scores and rules** (`check.rs`, `rules.rs`, `scores.rs`): the fit
 //!    must explain the samples down to the noise with silent guards, an
 //!    amplitude constant over the pulse and its energy spread like a
