@@ -451,8 +451,8 @@ impl core::fmt::Display for SweepError {
 
 impl std::error::Error for SweepError {}
 
-/// One scenario's score.
-#[derive(Clone, Debug, PartialEq)]
+/// One scenario's score (`Default`: nothing scored, no bound).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ScenarioScore {
     /// Signed errors (measured − true range) of every fix on an emitted
     /// ping, m.
@@ -551,18 +551,10 @@ pub fn run_scenario(sc: &SweepScenario, seconds: f64) -> Result<ScenarioScore, S
     let crb_m = truths.first().map_or(f64::INFINITY, |t| sc.crb_m(t));
     let first_a = truths.first().map(|t| t.channels[0]);
     let mut s = ScenarioScore {
-        errors_m: Vec::new(),
-        fix_at: Vec::new(),
-        expected: 0,
-        detected: 0,
-        false_fixes: 0,
-        invented: 0,
-        silent: 0,
         crb_m,
-        checked_triples: 0,
-        false_triples: 0,
         surface_delay_s: first_a.and_then(|c| c.surface_delay_s),
         bottom_delay_s: first_a.and_then(|c| c.bottom_delay_s),
+        ..ScenarioScore::default()
     };
     let check = TripleCheck::new(&cfg.array, DEFAULT_TOLERANCE_M).map_err(SweepError::Check)?;
     for r in &recs {
@@ -804,14 +796,8 @@ mod tests {
                 fix_at: vec![(0, 0); n],
                 expected: n,
                 detected: n,
-                false_fixes: 0,
-                invented: 0,
-                silent: 0,
                 crb_m,
-                checked_triples: 0,
-                false_triples: 0,
-                surface_delay_s: None,
-                bottom_delay_s: None,
+                ..ScenarioScore::default()
             };
             (sc, s)
         };
@@ -869,13 +855,11 @@ mod tests {
                 .filter(|e: &&f64| e.abs() > FALSE_FIX_M)
                 .count(),
             errors_m,
-            invented: 0,
             silent: 3,
             crb_m,
             checked_triples: 2,
             false_triples: 1,
-            surface_delay_s: None,
-            bottom_delay_s: None,
+            ..ScenarioScore::default()
         };
         let rows = vec![
             (sc, s(vec![0.01, -0.02, 0.03], 0.01)),
